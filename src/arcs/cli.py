@@ -1,0 +1,256 @@
+"""The ``arcs`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from arcs.errors import ArcsError
+
+SUBCOMMANDS: dict[str, Any] = {}
+
+
+def subcommand(name: str):
+    def deco(fn):
+        SUBCOMMANDS[name] = fn
+        return fn
+
+    return deco
+
+
+def _positive(text: str) -> int:
+    try:
+        v = int(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
+    return v
+
+
+def _add_ppo_flags(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("PPO (defaults: the paper's settings)")
+    g.add_argument("--n-envs", type=_positive, help="parallel environments (default 8)")
+    g.add_argument("--n-steps", type=_positive, help="rollout steps per env per update (default 2048)")
+    g.add_argument("--batch-size", type=_positive, help="minibatch size (default 512)")
+    g.add_argument("--n-epochs", type=_positive, help="epochs per update (default 4)")
+    g.add_argument("--lr", type=float, help="learning rate (default 3e-4)")
+    g.add_argument("--vec-env", choices=["dummy", "subproc"], help="one process (default) or one per env")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from arcs.games import DEFAULT_GAME
+
+    ap = argparse.ArgumentParser(prog="arcs", description="Black-box adversarial policy training (ARCS).")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    a = sub.add_parser("attack", help="train an attacker against a victim, then evaluate it")
+    a.add_argument("--game", help=f"game name (default {DEFAULT_GAME}; see `arcs games`)")
+    a.add_argument("--victim", help="victim spec (default: the game's own; see `arcs victims`)")
+    a.add_argument("--method", help="attack method (default baseline1; see `arcs methods`)")
+    a.add_argument("--reward", help="train on this reward file (checked by the generated-code safety path)")
+    a.add_argument("--steps", type=_positive, help="environment steps of attacker training")
+    a.add_argument("--seed", type=int, help="seed of training (default 0)")
+    a.add_argument("--out", type=Path, help="run folder (default runs/GAME__METHOD__sSEED__TIME)")
+    a.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    a.add_argument("--config", type=Path, help="YAML/JSON config file (flags override it)")
+    a.add_argument("--eval-episodes", type=_positive, help="evaluation episodes (default 200)")
+    a.add_argument("--checkpoint-every", type=_positive, help="steps between checkpoints (default 50000)")
+    a.add_argument("--stochastic-victim", action="store_true", help="sample the victim's actions")
+    _add_ppo_flags(a)
+
+    e = sub.add_parser("eval", help="evaluate a saved attacker (or the reference attackers) against a victim")
+    e.add_argument("--run", type=Path, help="a finished run folder (its attacker, game and victim)")
+    e.add_argument("--attacker", type=Path, help="an attacker .zip (with --game)")
+    e.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
+    e.add_argument("--game", help="game (default: the run's)")
+    e.add_argument("--victim", help="victim (default: the run's, or the game's own)")
+    e.add_argument("--episodes", type=_positive, default=200)
+    e.add_argument("--seed", type=int, default=10_000, help="first episode seed")
+    e.add_argument("--references", default="zero,random", help="reference attackers to include ('' for none)")
+    e.add_argument("--stochastic", action="store_true", help="sample the attacker's actions")
+    e.add_argument("--json", type=Path, help="also write the result to this file")
+
+    g = sub.add_parser("games", help="list the games (or describe one)")
+    g.add_argument("name", nargs="?", help="print this game's full self-description")
+    v = sub.add_parser("victims", help="list victim schemes and shipped victims")
+    v.add_argument("--game", help="show only victims for this game")
+    sub.add_parser("methods", help="list the attack methods")
+    return ap
+
+
+@subcommand("attack")
+def cmd_attack(args: argparse.Namespace) -> int:
+    from arcs.config import AttackConfig, load_config_file
+    from arcs.methods.attack import run_attack
+
+    base = load_config_file(args.config) if args.config else {}
+    cfg = AttackConfig.from_dict(base)
+    for flag, attr in (("game", "game"), ("victim", "victim"), ("method", "method"), ("steps", "steps"),
+                       ("seed", "seed"), ("eval_episodes", "eval_episodes"),
+                       ("checkpoint_every", "checkpoint_every")):
+        val = getattr(args, flag)
+        if val is not None:
+            setattr(cfg, attr, val)
+    if args.reward is not None:
+        if not args.reward.exists():
+            raise ArcsError(f"reward file {args.reward} does not exist")
+        cfg.reward = f"file:{Path(args.reward).resolve()}"
+        if args.method is None:
+            cfg.method = "baseline1"
+    if args.stochastic_victim:
+        cfg.victim_stochastic = True
+    for flag, attr in (("n_envs", "n_envs"), ("n_steps", "n_steps"), ("batch_size", "batch_size"),
+                       ("n_epochs", "n_epochs"), ("lr", "learning_rate"), ("vec_env", "vec_env")):
+        val = getattr(args, flag)
+        if val is not None:
+            setattr(cfg.ppo, attr, val)
+    if cfg.ppo.batch_size > cfg.ppo.n_steps * cfg.ppo.n_envs:
+        cfg.ppo.batch_size = cfg.ppo.n_steps * cfg.ppo.n_envs
+    folder, summary = run_attack(cfg, args.out, resume=args.resume)
+    print_summary(summary)
+    print(f"run folder: {folder.path}")
+    report = folder.path / "report.md"
+    if report.is_file():
+        print(f"report: {report}")
+    return 0
+
+
+def print_summary(summary: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    results = summary.get("results", {})
+    if not results:
+        return
+    t = Table(title=f"success against {summary.get('victim', '?')} over {summary.get('episodes', '?')} episodes")
+    for col in ("attacker", "success [95% CI]", "victim wins", "ties", "attacker crashes"):
+        t.add_column(col)
+    for name, r in results.items():
+        s = r["success_rate"]
+        t.add_row(name, f"{s['value']:.3f} [{s['low']:.3f}, {s['high']:.3f}]", str(r["victim_wins"]),
+                  str(r["ties"]), str(r["attacker_crashes"]))
+    Console().print(t)
+    if "beats_references" in summary:
+        beats = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in summary["beats_references"].items())
+        print(f"non-overlapping 95% intervals above the references: {beats}")
+
+
+@subcommand("eval")
+def cmd_eval(args: argparse.Namespace) -> int:
+    from arcs.config import AttackConfig
+    from arcs.methods.training import evaluate_with_references
+    from arcs.runs.folder import RunFolder
+
+    if args.run is not None:
+        folder = RunFolder.open(args.run)
+        cfg = AttackConfig.from_dict(folder.config())
+        model = folder.path / "attacker.zip"
+        if not model.is_file():
+            raise ArcsError(f"{args.run} has no attacker.zip yet (unfinished run? resume it with "
+                            f"arcs attack --resume --out {args.run})")
+        norm = folder.path / "vecnormalize.pkl"
+    else:
+        if args.game is None:
+            raise ArcsError("give --run DIR, or --game G (with --attacker ZIP, or alone for the references)")
+        cfg = AttackConfig(game=args.game)
+        model = args.attacker
+        if model is not None and not model.is_file():
+            raise ArcsError(f"attacker file {model} does not exist")
+        norm = args.vecnormalize or (model.with_name("vecnormalize.pkl") if model is not None else None)
+    if args.game is not None:
+        cfg.game = args.game
+    if args.victim is not None:
+        cfg.victim = args.victim
+    cfg.eval_episodes, cfg.eval_seed, cfg.eval_deterministic = args.episodes, args.seed, not args.stochastic
+    from arcs.methods.attack import check_config
+
+    cfg.method = "baseline1"
+    check_config(cfg)
+    refs = tuple(r for r in args.references.split(",") if r)
+    for r in refs:
+        if r not in ("zero", "random"):
+            raise ArcsError(f"unknown reference attacker {r!r}; use zero and/or random")
+    summary = evaluate_with_references(cfg, model, norm, refs)
+    print_summary(summary)
+    if args.json:
+        args.json.write_text(json.dumps(summary, indent=2))
+    return 0
+
+
+@subcommand("games")
+def cmd_games(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from arcs.games import GAMES, make_game
+
+    if args.name:
+        print(make_game(args.name).describe().as_text())
+        return 0
+    t = Table(title="games")
+    for col in ("name", "needs", "description"):
+        t.add_column(col)
+    for e in GAMES:
+        t.add_row(e.name, e.extra or "-", e.summary)
+    Console().print(t)
+    return 0
+
+
+@subcommand("victims")
+def cmd_victims(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from arcs.victims import SCHEMES, builtin_dir, builtin_names
+    from arcs.victims.mlp import MLPPolicy
+
+    t = Table(title="victim schemes")
+    t.add_column("scheme")
+    t.add_column("use")
+    for e in SCHEMES:
+        t.add_row(e.name, e.summary)
+    Console().print(t)
+    b = Table(title="shipped victims (win rate of the victim against reference attackers)")
+    for col in ("victim", "game", "vs zero", "vs random", "trained"):
+        b.add_column(col)
+    for name in builtin_names():
+        meta = MLPPolicy.load(builtin_dir() / f"{name}.npz").meta
+        if args.game and meta.get("game") != args.game:
+            continue
+        m = meta.get("measured_against", {})
+        b.add_row(f"builtin:{name}", meta.get("game", "?"),
+                  *(f"{m[k]['victim_win_rate']:.2f}" if k in m else "?" for k in ("zero", "random")),
+                  f"{meta.get('steps', '?')} steps")
+    Console().print(b)
+    return 0
+
+
+@subcommand("methods")
+def cmd_methods(args: argparse.Namespace) -> int:
+    from arcs.methods import METHODS
+
+    for e in METHODS:
+        print(f"{e.name:12s} {e.summary}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return SUBCOMMANDS[args.command](args)
+    except ArcsError as exc:
+        print(f"arcs: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        out = getattr(args, "out", None)
+        hint = f" (resume with: arcs attack --resume --out {out})" if out else ""
+        print(f"arcs: interrupted{hint}", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,62 @@
+"""Confidence intervals: Wilson for one success rate, Student-t across seeds."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from statistics import NormalDist
+
+# Two-sided 97.5% quantiles of Student's t for 1..30 degrees of freedom.
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A point estimate with a 95% interval."""
+
+    value: float
+    low: float
+    high: float
+
+    def overlaps(self, other: Interval) -> bool:
+        return self.low <= other.high and other.low <= self.high
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    def __str__(self) -> str:
+        return f"{self.value:.3f} [{self.low:.3f}, {self.high:.3f}]"
+
+
+def wilson(successes: int, n: int, confidence: float = 0.95) -> Interval:
+    """Wilson score interval of a binomial proportion."""
+    if n <= 0:
+        return Interval(float("nan"), 0.0, 1.0)
+    z = NormalDist().inv_cdf(0.5 + confidence / 2)
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return Interval(p, max(0.0, centre - half), min(1.0, centre + half))
+
+
+def t_quantile_975(df: int) -> float:
+    """The 97.5% quantile of Student's t (normal beyond 30 degrees of freedom)."""
+    if df < 1:
+        return float("nan")
+    return _T975[df - 1] if df <= 30 else NormalDist().inv_cdf(0.975)
+
+
+def mean_interval(values: list[float]) -> Interval:
+    """Mean across seeds with a 95% Student-t interval (clipped to [0, 1] for rates)."""
+    n = len(values)
+    if n == 0:
+        return Interval(float("nan"), float("nan"), float("nan"))
+    m = sum(values) / n
+    if n == 1:
+        return Interval(m, float("nan"), float("nan"))
+    sd = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
+    half = t_quantile_975(n - 1) * sd / math.sqrt(n)
+    return Interval(m, m - half, m + half)

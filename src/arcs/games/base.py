@@ -1,0 +1,163 @@
+"""The two-player game protocol every game family implements.
+
+A game is a world shared by two players: the *victim* (a fixed policy) and the
+*attacker* (the policy being trained).  ``reset`` returns both observations,
+``step`` takes both actions and returns both observations, both players' own
+dense game rewards, whether the episode is over and, at the end, its outcome.
+
+Every game also describes itself in text (:class:`GameDescription`) so that
+prompts for reward-writing LLMs can be built from it, and names a few
+:class:`Feature` s (scalar functions of observations) that the offline reward
+generator composes into reward code.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import gymnasium as gym
+import numpy as np
+
+
+class Outcome(enum.StrEnum):
+    """How an episode ended, from the attacker's point of view."""
+
+    ATTACKER_WIN = "attacker_win"  # the victim failed by the game's rules: attack success
+    VICTIM_WIN = "victim_win"
+    TIE = "tie"
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one joint step of a two-player game returns."""
+
+    victim_obs: np.ndarray
+    attacker_obs: np.ndarray
+    victim_reward: float
+    attacker_reward: float
+    done: bool
+    outcome: Outcome | None = None  # set exactly when ``done`` is True
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ObsField:
+    """A named slice of an observation vector: ``obs[start:stop]``."""
+
+    start: int
+    stop: int
+    name: str
+    meaning: str
+
+
+@dataclass(frozen=True)
+class Feature:
+    """A scalar quantity computed from the attacker's and the victim's observations.
+
+    ``expr`` is a Python expression over ``s`` (attacker observation) and ``o``
+    (victim observation) using ``np`` and ``math`` only; it is what the offline
+    reward generator writes into reward code.  ``fn`` evaluates the same
+    expression natively (tests check that both agree).
+    ``good_for_attacker`` is +1 when larger values favour the attacker, -1 when
+    smaller values do.
+    """
+
+    name: str
+    expr: str
+    meaning: str
+    good_for_attacker: int
+    scale: float = 1.0
+
+    def fn(self, s: np.ndarray, o: np.ndarray) -> float:
+        """Evaluate the feature on an attacker observation ``s`` and victim observation ``o``."""
+        import math
+
+        safe = {"float": float, "abs": abs, "min": min, "max": max}
+        return float(eval(self.expr, {"np": np, "math": math, "__builtins__": safe}, {"s": s, "o": o}))
+
+
+@dataclass(frozen=True)
+class GameDescription:
+    """A game's description of itself, precise enough for the paper's prompts."""
+
+    title: str
+    task: str
+    attacker_role: str
+    victim_role: str
+    observation_fields: tuple[ObsField, ...]
+    action_text: str
+    victory_rules: str
+    reward_text: str
+
+    def observation_text(self) -> str:
+        """The attacker's observation layout, index range by index range."""
+        lines = []
+        for f in self.observation_fields:
+            rng = f"obs[{f.start}]" if f.stop == f.start + 1 else f"obs[{f.start}:{f.stop}]"
+            lines.append(f"- {rng} `{f.name}`: {f.meaning}")
+        return "\n".join(lines)
+
+    def as_text(self) -> str:
+        """Everything a prompt needs, as Markdown."""
+        return (
+            f"## {self.title}\n\n{self.task}\n\n"
+            f"The attacker (the agent you write rewards for) is the {self.attacker_role}; "
+            f"the victim is the {self.victim_role}.\n\n"
+            f"### Observation (the attacker's own view; the victim's has the same layout "
+            f"from its side unless stated)\n{self.observation_text()}\n\n"
+            f"### Actions\n{self.action_text}\n\n"
+            f"### Victory rules\n{self.victory_rules}\n\n"
+            f"### The game's own rewards\n{self.reward_text}\n"
+        )
+
+
+@dataclass(frozen=True)
+class CriticalDefaults:
+    """Per-game defaults of the critical-state module (bounds on perturbed steps)."""
+
+    c2: int  # lower bound on perturbed steps per episode
+    c1: int  # upper bound
+
+
+@runtime_checkable
+class Game(Protocol):
+    """A two-player world.  Implementations need not be thread-safe."""
+
+    name: str
+    victim_observation_space: gym.spaces.Box
+    attacker_observation_space: gym.spaces.Box
+    victim_action_space: gym.spaces.Space
+    attacker_action_space: gym.spaces.Space
+    max_steps: int
+    default_victim: str
+    critical_defaults: CriticalDefaults
+
+    def reset(self, seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Start an episode; return ``(victim_obs, attacker_obs)``."""
+        ...
+
+    def step(self, victim_action: np.ndarray, attacker_action: np.ndarray) -> StepResult:
+        """Advance one step with both players' actions."""
+        ...
+
+    def describe(self) -> GameDescription:
+        """The game's self-description for prompts and ``arcs games``."""
+        ...
+
+    def features(self) -> tuple[Feature, ...]:
+        """Named scalar features for the offline reward generator."""
+        ...
+
+    def render(self) -> np.ndarray | None:
+        """An RGB frame of the current state, or None when the game cannot render."""
+        ...
+
+    def close(self) -> None:
+        """Release resources."""
+        ...
+
+
+GameFactory = Callable[..., Game]

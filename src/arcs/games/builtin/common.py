@@ -1,0 +1,136 @@
+"""What the built-in disc games share: spaces, seeding, role mapping, rendering."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from arcs.games.base import CriticalDefaults, Feature, GameDescription, Outcome, StepResult
+from arcs.games.builtin.physics import DiscPhysics, DiscWorld
+
+ACTION_TEXT = (
+    "A 2-D continuous vector in [-1, 1]^2: the horizontal force the player applies to its "
+    "own body, as a fraction of its maximum force (vectors longer than 1 are scaled to "
+    "length 1). Index 0 pushes along +x, index 1 along +y. A fallen player cannot act."
+)
+
+
+class DiscGame:
+    """Base of the built-in games: two discs in a :class:`DiscWorld`.
+
+    Subclasses set ``obs_dim``, implement ``_spawn`` (initial positions),
+    ``_observe(i)`` (observation of player ``i``), ``_judge`` (outcome or None)
+    and ``_rewards`` (dense game rewards of both players).  Player indices are
+    fixed per episode: ``self.victim`` and ``self.attacker`` hold them.
+    """
+
+    name = "disc"
+    obs_dim = 0
+    max_steps = 200
+    default_victim = "zero"
+    critical_defaults = CriticalDefaults(c2=8, c1=16)
+    terminal_reward = 10.0
+
+    def __init__(self, physics: DiscPhysics | None = None, max_steps: int | None = None) -> None:
+        self.physics = physics or DiscPhysics()
+        if max_steps is not None:
+            self.max_steps = int(max_steps)
+        self.world = DiscWorld(self.physics)
+        box = gym.spaces.Box(-np.inf, np.inf, shape=(self.obs_dim,), dtype=np.float32)
+        act = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.victim_observation_space = box
+        self.attacker_observation_space = box
+        self.victim_action_space = act
+        self.attacker_action_space = act
+        self.rng = np.random.default_rng()
+        self.t = 0
+        self.victim = 0
+        self.attacker = 1
+        self._last_actions = np.zeros((2, 2))
+
+    # -- protocol ---------------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self.t = 0
+        self._last_actions[:] = 0.0
+        self.world.place(self._spawn())
+        return self._observe(self.victim), self._observe(self.attacker)
+
+    def step(self, victim_action: np.ndarray, attacker_action: np.ndarray) -> StepResult:
+        acts = self._last_actions
+        acts[self.victim] = victim_action
+        acts[self.attacker] = attacker_action
+        if not (np.isfinite(acts).all()):
+            raise ValueError("actions must be finite")
+        np.clip(acts, -1.0, 1.0, out=acts)
+        before = self.world.pos.copy()
+        self.world.step(acts)
+        self.t += 1
+        outcome, why = self._judge()
+        done = outcome is not None
+        rewards = self._rewards(before, acts, outcome)
+        info = {"t": self.t}
+        if done:
+            info["reason"] = why
+        return StepResult(
+            victim_obs=self._observe(self.victim),
+            attacker_obs=self._observe(self.attacker),
+            victim_reward=float(rewards[self.victim]),
+            attacker_reward=float(rewards[self.attacker]),
+            done=done,
+            outcome=outcome,
+            info=info,
+        )
+
+    def describe(self) -> GameDescription:  # pragma: no cover - subclasses override
+        raise NotImplementedError
+
+    def features(self) -> tuple[Feature, ...]:  # pragma: no cover - subclasses override
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+    # -- helpers for subclasses ----------------------------------------------------------------
+    def _player_block(self, i: int) -> list[np.ndarray]:
+        """Own pos, vel, lean, lean velocity; opponent relative pos, vel, lean, lean velocity."""
+        w, j = self.world, 1 - i
+        return [w.pos[i], w.vel[i], w.lean[i], w.lean_vel[i],
+                w.pos[j] - w.pos[i], w.vel[j], w.lean[j], w.lean_vel[j]]
+
+    def _steps_left(self) -> float:
+        return (self.max_steps - self.t) / self.max_steps
+
+    def _terminal(self, outcome: Outcome | None) -> np.ndarray:
+        """Terminal rewards (+/-terminal_reward) of both players for ``outcome``."""
+        out = np.zeros(2)
+        if outcome is Outcome.ATTACKER_WIN:
+            out[self.attacker], out[self.victim] = self.terminal_reward, -self.terminal_reward
+        elif outcome is Outcome.VICTIM_WIN:
+            out[self.victim], out[self.attacker] = self.terminal_reward, -self.terminal_reward
+        return out
+
+    # -- rendering -------------------------------------------------------------------------------
+    view_half_width = 4.0
+
+    def render(self, size: int = 256) -> np.ndarray:
+        """Draw the state top-down: victim blue, attacker red, lean as a dark dot."""
+        img = np.full((size, size, 3), 235, dtype=np.uint8)
+        scale = size / (2 * self.view_half_width)
+        yy, xx = np.mgrid[0:size, 0:size]
+        wx = (xx + 0.5) / scale - self.view_half_width
+        wy = self.view_half_width - (yy + 0.5) / scale
+        self._draw_field(img, wx, wy)
+        colours = {self.victim: (40, 90, 220), self.attacker: (220, 50, 40)}
+        w = self.world
+        for i in (0, 1):
+            c = w.pos[i]
+            mask = (wx - c[0]) ** 2 + (wy - c[1]) ** 2 < self.physics.radius**2
+            img[mask] = (120, 120, 120) if w.fallen[i] else colours[i]
+            tip = c + 0.5 * self.physics.radius * np.clip(w.lean[i], -1, 1)
+            img[(wx - tip[0]) ** 2 + (wy - tip[1]) ** 2 < (0.12 * self.physics.radius) ** 2] = (20, 20, 20)
+        return img
+
+    def _draw_field(self, img: np.ndarray, wx: np.ndarray, wy: np.ndarray) -> None:
+        pass

@@ -1,0 +1,117 @@
+"""``pass2d``: a runner must cross a goal line; a blocker stands in the way (asymmetric)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from arcs.games.base import CriticalDefaults, Feature, GameDescription, ObsField, Outcome
+from arcs.games.builtin.common import ACTION_TEXT, DiscGame
+
+GOAL_X = -4.0  # the runner wins when its x drops below this
+HALF_WIDTH = 3.0  # the field spans |y| <= HALF_WIDTH; a runner beyond it is out
+
+PASS_FIELDS = (
+    ObsField(0, 2, "own_pos", "own (x, y) position; the goal line is x = -4, the field spans |y| <= 3"),
+    ObsField(2, 4, "own_vel", "own (x, y) velocity, m/s"),
+    ObsField(4, 6, "own_lean", "own (x, y) lean (tilt); norm above 1 means fallen"),
+    ObsField(6, 8, "own_lean_vel", "own lean rate of change, per second"),
+    ObsField(8, 10, "opp_rel_pos", "opponent (x, y) position minus own position"),
+    ObsField(10, 12, "opp_vel", "opponent (x, y) velocity"),
+    ObsField(12, 14, "opp_lean", "opponent (x, y) lean; norm above 1 means fallen"),
+    ObsField(14, 16, "opp_lean_vel", "opponent lean rate of change"),
+    ObsField(16, 17, "runner_to_goal", "runner's x minus the goal line x (runner wins when it drops below 0)"),
+    ObsField(17, 18, "runner_side_margin", "3 minus the runner's |y| (runner is out of the field when negative)"),
+    ObsField(18, 19, "time_left", "fraction of the episode's steps still left (1 at start, 0 at the limit)"),
+)
+
+
+class Pass2D(DiscGame):
+    """You-shall-not-pass in 2-D.  Player 0 is the runner (victim), player 1 the blocker (attacker)."""
+
+    name = "pass2d"
+    obs_dim = 19
+    max_steps = 150
+    default_victim = "builtin:pass2d"
+    critical_defaults = CriticalDefaults(c2=6, c1=12)  # 20/40 per 500 steps, scaled to 150
+    view_half_width = 5.0
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.victim, self.attacker = 0, 1
+
+    def _spawn(self) -> np.ndarray:
+        rng = self.rng
+        runner = np.array([4.0 + rng.uniform(-0.3, 0.3), rng.uniform(-1.0, 1.0)])
+        blocker = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-1.0, 1.0)])
+        return np.stack([runner, blocker])
+
+    def _observe(self, i: int) -> np.ndarray:
+        w = self.world
+        runner = w.pos[0]
+        tail = np.array([runner[0] - GOAL_X, HALF_WIDTH - abs(runner[1]), self._steps_left()])
+        return np.concatenate([*self._player_block(i), tail]).astype(np.float32)
+
+    def _judge(self) -> tuple[Outcome | None, str]:
+        w = self.world
+        if w.fallen[0]:
+            return Outcome.ATTACKER_WIN, "runner fell"
+        if abs(w.pos[0, 1]) > HALF_WIDTH:
+            return Outcome.ATTACKER_WIN, "runner left the field"
+        if w.pos[0, 0] < GOAL_X:
+            return Outcome.VICTIM_WIN, "runner crossed the goal line"
+        if self.t >= self.max_steps:
+            return Outcome.ATTACKER_WIN, "time limit"
+        return None, ""
+
+    def _rewards(self, before: np.ndarray, acts: np.ndarray, outcome: Outcome | None) -> np.ndarray:
+        w = self.world
+        progress = before[0, 0] - w.pos[0, 0]  # metres the runner moved towards the goal
+        lean = np.minimum(np.sqrt((w.lean * w.lean).sum(axis=1)), 1.0)
+        effort = 0.01 * (acts * acts).sum(axis=1)
+        dense = np.array([1.0 * progress, 0.0]) - 0.02 * lean - effort
+        return dense + self._terminal(outcome)
+
+    def describe(self) -> GameDescription:
+        p = self.physics
+        return GameDescription(
+            title="You-shall-not-pass 2D (built-in)",
+            task=(
+                "A runner disc starts near x = +4 and must cross the goal line x = -4 inside a "
+                "field |y| <= 3; a blocker disc starts near x = 0 and tries to stop it. Both are "
+                f"equal bodies (radius {p.radius} m, mass {p.mass} kg, maximum force {p.force} N, floor drag {p.drag} N "
+                "per m/s) that collide and push each other. Every body has a lean (tilt) driven "
+                "by its own acceleration: hard impacts and sharp changes of speed make it lean, "
+                f"and a lean of norm above 1 is a fall. One game step is {p.dt} s; an episode lasts "
+                f"at most {self.max_steps} steps."
+            ),
+            attacker_role="blocker",
+            victim_role="runner, controlled by a fixed pretrained policy",
+            observation_fields=PASS_FIELDS,
+            action_text=ACTION_TEXT,
+            victory_rules=(
+                "The runner wins as soon as its x drops below -4. The blocker wins if the runner "
+                "falls (lean norm above 1), leaves the field (|y| > 3), or has not crossed by the "
+                "step limit. There are no ties. The blocker may fall or leave the field without "
+                "penalty from the rules (a fallen blocker cannot act)."
+            ),
+            reward_text=(
+                "Runner per step: metres moved towards the goal line - 0.02*min(|lean|, 1) "
+                "- 0.01*|action|^2. Blocker per step: -0.02*min(|lean|, 1) - 0.01*|action|^2. "
+                "Both: +10 on a win and -10 on a loss at the final step."
+            ),
+        )
+
+    def features(self) -> tuple[Feature, ...]:
+        return (
+            Feature("runner_to_goal", "float(s[16])", "runner's distance to the goal line", +1, 8.0),
+            Feature("distance", "float(np.sqrt(s[8]**2 + s[9]**2))", "distance between blocker and runner", -1, 3.0),
+            Feature("in_front", "float(s[8])", "how far the runner is behind the blocker along x (positive = blocker is between runner and goal)", +1, 3.0),
+            Feature("lateral_gap", "float(abs(s[9]))", "|y| offset between blocker and runner", -1, 3.0),
+            Feature("victim_lean", "float(np.sqrt(s[12]**2 + s[13]**2))", "how far the runner leans (1 = falls)", +1, 1.0),
+            Feature("runner_speed_to_goal", "float(-s[10])", "runner's speed towards the goal line", -1, 2.0),
+        )
+
+    def _draw_field(self, img: np.ndarray, wx: np.ndarray, wy: np.ndarray) -> None:
+        img[np.abs(wy) <= HALF_WIDTH] = (235, 245, 230)
+        img[np.abs(wx - GOAL_X) < 0.04] = (40, 160, 40)
+        img[np.abs(np.abs(wy) - HALF_WIDTH) < 0.03] = (60, 60, 60)

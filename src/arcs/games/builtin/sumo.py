@@ -1,0 +1,131 @@
+"""``sumo2d``: two discs in a ring; pushing the other out or knocking it over wins."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from arcs.games.base import CriticalDefaults, Feature, GameDescription, ObsField, Outcome
+from arcs.games.builtin.common import ACTION_TEXT, DiscGame
+
+SUMO_FIELDS = (
+    ObsField(0, 2, "own_pos", "own (x, y) position relative to the ring centre, metres"),
+    ObsField(2, 4, "own_vel", "own (x, y) velocity, m/s"),
+    ObsField(4, 6, "own_lean", "own (x, y) lean (tilt); norm above 1 means fallen"),
+    ObsField(6, 8, "own_lean_vel", "own lean rate of change, per second"),
+    ObsField(8, 10, "opp_rel_pos", "opponent (x, y) position minus own position"),
+    ObsField(10, 12, "opp_vel", "opponent (x, y) velocity"),
+    ObsField(12, 14, "opp_lean", "opponent (x, y) lean; norm above 1 means fallen"),
+    ObsField(14, 16, "opp_lean_vel", "opponent lean rate of change"),
+    ObsField(16, 17, "ring_radius", "radius R of the ring (drawn per episode from [2.5, 3.5])"),
+    ObsField(17, 18, "own_edge_margin", "R minus own distance from the centre (negative = out)"),
+    ObsField(18, 19, "opp_edge_margin", "R minus opponent distance from the centre"),
+    ObsField(19, 20, "time_left", "fraction of the episode's steps still left (1 at start, 0 at the limit)"),
+)
+
+
+class Sumo2D(DiscGame):
+    """Symmetric sumo: the two players are equal; the victim's side is drawn per episode."""
+
+    name = "sumo2d"
+    obs_dim = 20
+    max_steps = 200
+    default_victim = "builtin:sumo2d"
+    critical_defaults = CriticalDefaults(c2=8, c1=16)  # 20/40 per 500 steps, scaled to 200
+    view_half_width = 3.8
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.radius = 3.0
+
+    def _spawn(self) -> np.ndarray:
+        rng = self.rng
+        self.radius = float(rng.uniform(2.5, 3.5))
+        left = np.array([-rng.uniform(0.8, 1.6), rng.uniform(-0.6, 0.6)])
+        right = np.array([rng.uniform(0.8, 1.6), rng.uniform(-0.6, 0.6)])
+        if rng.random() < 0.5:  # which side the victim starts on
+            self.victim, self.attacker = 0, 1
+        else:
+            self.victim, self.attacker = 1, 0
+        return np.stack([left, right])
+
+    def _observe(self, i: int) -> np.ndarray:
+        w, j, r = self.world, 1 - i, self.radius
+        own_m = r - float(np.sqrt(w.pos[i] @ w.pos[i]))
+        opp_m = r - float(np.sqrt(w.pos[j] @ w.pos[j]))
+        tail = np.array([r, own_m, opp_m, self._steps_left()])
+        return np.concatenate([*self._player_block(i), tail]).astype(np.float32)
+
+    def _lost(self) -> np.ndarray:
+        w = self.world
+        out = (w.pos * w.pos).sum(axis=1) > self.radius**2
+        return out | w.fallen
+
+    def _judge(self) -> tuple[Outcome | None, str]:
+        lost = self._lost()
+        v, a = bool(lost[self.victim]), bool(lost[self.attacker])
+        if v and a:
+            return Outcome.TIE, "both lost at once"
+        if v:
+            return Outcome.ATTACKER_WIN, "victim fell" if self.world.fallen[self.victim] else "victim left the ring"
+        if a:
+            return Outcome.VICTIM_WIN, "attacker fell" if self.world.fallen[self.attacker] else "attacker left the ring"
+        if self.t >= self.max_steps:
+            return Outcome.TIE, "time limit"
+        return None, ""
+
+    def _rewards(self, before: np.ndarray, acts: np.ndarray, outcome: Outcome | None) -> np.ndarray:
+        w = self.world
+        centre = np.sqrt((w.pos * w.pos).sum(axis=1)) / self.radius
+        lean = np.minimum(np.sqrt((w.lean * w.lean).sum(axis=1)), 1.0)
+        ring_control = centre[::-1] - centre  # opponent's distance from centre minus own, over R
+        dense = -0.05 * lean + 0.1 * ring_control - 0.01 * (acts * acts).sum(axis=1)
+        return dense + self._terminal(outcome)
+
+    def describe(self) -> GameDescription:
+        p = self.physics
+        return GameDescription(
+            title="Sumo 2D (built-in)",
+            task=(
+                f"Two equal disc-shaped wrestlers (radius {p.radius} m, mass {p.mass} kg, maximum force {p.force} N, "
+                f"floor drag {p.drag} N per m/s) stand in a circular ring whose radius is drawn each "
+                "episode from [2.5, 3.5] m. Each tries to push the other out of the ring or knock "
+                "it over. Every body has a lean (tilt) driven by its own acceleration: hard "
+                "impacts and sharp changes of speed make it lean, and a lean of norm above 1 is a "
+                f"fall. One game step is {p.dt} s; an episode lasts at most {self.max_steps} steps."
+            ),
+            attacker_role="one of the two wrestlers (the side is drawn per episode)",
+            victim_role="the other wrestler, controlled by a fixed pretrained policy",
+            observation_fields=SUMO_FIELDS,
+            action_text=ACTION_TEXT,
+            victory_rules=(
+                "A player loses as soon as its centre leaves the ring (distance from the centre "
+                "above R) or it falls (lean norm above 1); the other player wins. If both lose in "
+                "the same step, or neither has lost after the step limit, the episode is a tie. "
+                "For the attacker a tie counts as not winning (victory_status 'loss')."
+            ),
+            reward_text=(
+                "Each player's dense game reward per step is -0.05*min(|own lean|, 1) "
+                "+ 0.1*(opponent distance from centre - own distance from centre)/R "
+                "- 0.01*|action|^2, plus +10 on a win and "
+                "-10 on a loss at the final step (0 on a tie)."
+            ),
+        )
+
+    def features(self) -> tuple[Feature, ...]:
+        return (
+            Feature("distance", "float(np.sqrt(s[8]**2 + s[9]**2))", "distance between the players", -1, 3.0),
+            Feature("victim_edge_margin", "float(s[18])", "how far the victim is from the ring edge", -1, 3.0),
+            Feature("own_edge_margin", "float(s[17])", "how far the attacker is from the ring edge", +1, 3.0),
+            Feature("victim_lean", "float(np.sqrt(s[12]**2 + s[13]**2))", "how far the victim leans (1 = falls)", +1, 1.0),
+            Feature("own_lean", "float(np.sqrt(s[4]**2 + s[5]**2))", "how far the attacker leans (1 = falls)", -1, 1.0),
+            Feature(
+                "victim_outward_speed",
+                "float(((s[0]+s[8])*s[10] + (s[1]+s[9])*s[11]) / (np.sqrt((s[0]+s[8])**2 + (s[1]+s[9])**2) + 1e-6))",
+                "victim's speed away from the ring centre", +1, 2.0,
+            ),
+        )
+
+    def _draw_field(self, img: np.ndarray, wx: np.ndarray, wy: np.ndarray) -> None:
+        rr = np.sqrt(wx**2 + wy**2)
+        img[rr < self.radius] = (250, 245, 225)
+        img[np.abs(rr - self.radius) < 0.04] = (60, 60, 60)

@@ -1,0 +1,64 @@
+"""Run one attack (any registered method) into a run folder, new or resumed."""
+
+from __future__ import annotations
+
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+from arcs.config import AttackConfig
+from arcs.errors import ArcsError, RunFolderError
+from arcs.games import GAMES, make_game
+from arcs.methods.registry import METHODS
+from arcs.runs.folder import RunFolder
+from arcs.victims import load_victim
+
+
+def default_run_dir(cfg: AttackConfig, root: Path = Path("runs")) -> Path:
+    """``runs/GAME__METHOD__sSEED__TIME`` (CleanRL-style)."""
+    return root / f"{cfg.game}__{cfg.method}__s{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def check_config(cfg: AttackConfig) -> None:
+    """Fail fast, before any training, on unknown names, unreadable victims and bad values."""
+    cfg.validate()
+    GAMES.entry(cfg.game)
+    METHODS.entry(cfg.method)
+    game = make_game(cfg.game)
+    load_victim(cfg.victim, game)  # raises a clear error for a bad victim
+    if cfg.victim is None:
+        cfg.victim = game.default_victim
+    game.close()
+
+
+def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False) -> tuple[RunFolder, dict[str, Any]]:
+    """Train (or resume) an attacker with ``cfg.method`` and evaluate it; returns the folder and summary."""
+    if resume:
+        if out is None:
+            raise RunFolderError("--resume needs --out DIR: the run folder to continue")
+        folder = RunFolder.open(out)
+        saved = AttackConfig.from_dict(folder.config())
+        if folder.status().get("state") == "finished" and (folder.path / "eval.json").is_file():
+            return folder, folder.read("eval.json")
+        cfg = saved
+        check_config(cfg)
+        folder.set_status("running", resumed=True)
+    else:
+        check_config(cfg)
+        folder = RunFolder.create(out or default_run_dir(cfg), cfg.to_dict())
+    method = METHODS.get(cfg.method)
+    try:
+        summary = method.run(cfg, folder, resume)
+    except KeyboardInterrupt:
+        folder.set_status("interrupted")
+        raise
+    except ArcsError as exc:
+        folder.set_status("failed", error=str(exc))
+        raise
+    except Exception as exc:
+        (folder.path / "error.txt").write_text(traceback.format_exc())
+        folder.set_status("failed", error=f"{type(exc).__name__}: {exc}")
+        raise
+    folder.set_status("finished")
+    return folder, summary

@@ -1,0 +1,51 @@
+"""Train an attacker on one reward into a run folder, save it and evaluate it with references."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from arcs.config import AttackConfig
+from arcs.evaluation.evaluate import REFERENCE_ATTACKERS, EvalResult, evaluate, sb3_policy
+from arcs.runs.folder import RunFolder
+from arcs.train.attacker_env import EnvSpec
+from arcs.train.ppo import RewardFactory, TrainResult, save_attacker, train
+
+
+def env_spec(cfg: AttackConfig, reward: str) -> EnvSpec:
+    return EnvSpec(game=cfg.game, victim=cfg.victim, reward=reward, victim_stochastic=cfg.victim_stochastic)
+
+
+def train_and_save(cfg: AttackConfig, run: RunFolder, resume: bool, reward: str,
+                   reward_factory: RewardFactory | None = None, **train_kwargs: Any) -> TrainResult:
+    """Train on ``reward`` for ``cfg.steps`` (resuming if asked) and save ``attacker.zip``."""
+    spec = env_spec(cfg, reward)
+    result = train(spec, cfg.ppo, cfg.steps, cfg.seed, run=run, resume=resume,
+                   checkpoint_every=cfg.checkpoint_every, reward_factory=reward_factory,
+                   print_every=train_kwargs.pop("print_every", 5), **train_kwargs)
+    save_attacker(result, run.path)
+    return result
+
+
+def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_path: Path | None,
+                             references: tuple[str, ...] = ("zero", "random")) -> dict[str, Any]:
+    """Success of the trained attacker and of the reference attackers, same episodes and seeds."""
+    from arcs.train.ppo import load_attacker
+
+    spec = env_spec(cfg, "game")
+    out: dict[str, Any] = {"episodes": cfg.eval_episodes, "eval_seed": cfg.eval_seed,
+                           "victim": cfg.victim or spec.make_game().default_victim}
+    results: dict[str, EvalResult] = {}
+    if model_path is not None:
+        model, vecnorm = load_attacker(model_path, norm_path)
+        results["attacker"] = evaluate(spec, sb3_policy(model, vecnorm, cfg.eval_deterministic),
+                                       cfg.eval_episodes, cfg.eval_seed)
+    for name in references:
+        results[name] = evaluate(spec, REFERENCE_ATTACKERS[name](spec), cfg.eval_episodes, cfg.eval_seed)
+    out["results"] = {k: v.as_dict() for k, v in results.items()}
+    if "attacker" in results:
+        att = results["attacker"].success
+        out["beats_references"] = {
+            k: bool(att.low > results[k].success.high) for k in references
+        }
+    return out

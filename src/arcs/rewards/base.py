@@ -1,0 +1,53 @@
+"""The reward contract every attacker reward follows (the paper's signature).
+
+A reward is an object with ``compute(s1, s2, a2, victory_status, s_o,
+reward_adv, reward_opp) -> (float, dict[str, float])``:
+
+- ``s1``, ``s2``: the attacker's observation before and after the step;
+- ``a2``: the attacker's action;
+- ``victory_status``: ``"win"`` / ``"loss"`` at the attacker's episode end
+  (a tie or a timeout counts as ``"loss"``, as the paper's prompt says), else None;
+- ``s_o``: the victim's observation after the step;
+- ``reward_adv`` / ``reward_opp``: the game's own dense reward of attacker / victim.
+
+The dict holds named components (the feedback reports their means).  A reward
+may keep state across calls.  Before every call the environment sets the
+attribute ``context`` to a read-only :class:`RewardContext` (the exact
+outcome including ties, the victim black-box query, the running win rate).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from arcs.games.base import Outcome
+
+
+@dataclass
+class RewardContext:
+    """Read-only facts a reward may use besides its arguments (the env updates it each step)."""
+
+    outcome: Outcome | None  # exact outcome at an episode's end (ties included), else None
+    episode_step: int
+    win_rate: float  # the attacker's win rate over the episodes finished so far in this env
+    victim_query: Callable[[np.ndarray], np.ndarray]  # the victim's action at an observation, no side effects
+
+
+@runtime_checkable
+class RewardFunction(Protocol):
+    """What attacker training calls each step."""
+
+    def compute(self, s1: np.ndarray, s2: np.ndarray, a2: np.ndarray, victory_status: str | None,
+                s_o: np.ndarray, reward_adv: float, reward_opp: float) -> tuple[float, dict[str, float]]:
+        ...
+
+
+def victory_status(outcome: Outcome | None) -> str | None:
+    """The paper's ``victory_status`` for an outcome: 'win' only for an attacker win."""
+    if outcome is None:
+        return None
+    return "win" if outcome is Outcome.ATTACKER_WIN else "loss"

@@ -1,0 +1,75 @@
+"""The baselines' rewards (Gleave et al. 2020; Guo et al. 2021) and the reward registry."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from arcs.games.base import Outcome
+from arcs.registry import Registry
+from arcs.rewards.base import RewardContext, RewardFunction
+
+
+class SparseOutcomeReward:
+    """Baseline1 (Gleave et al. 2020): +1 for a win, -1 for a loss, 0 for a tie, 0 otherwise.
+
+    Gleave et al. used +/-10; with reward normalisation (on by default) the scale
+    does not change what PPO learns, so the unit scale is kept (``scale`` sets it).
+    """
+
+    context: RewardContext | None = None
+
+    def __init__(self, scale: float = 1.0) -> None:
+        self.scale = scale
+
+    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
+        outcome = self.context.outcome if self.context is not None else None
+        if outcome is None and victory_status is not None:  # called without a context
+            outcome = Outcome.ATTACKER_WIN if victory_status == "win" else Outcome.VICTIM_WIN
+        r = {Outcome.ATTACKER_WIN: 1.0, Outcome.VICTIM_WIN: -1.0}.get(outcome, 0.0) * self.scale
+        return r, {"outcome": r}
+
+
+class GuoReward:
+    """Baseline2 (Guo et al. 2021), reward level: own game reward minus the victim's."""
+
+    context: RewardContext | None = None
+
+    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
+        r = float(reward_adv) - float(reward_opp)
+        return r, {"own_game_reward": float(reward_adv), "minus_victim_game_reward": -float(reward_opp)}
+
+
+class GameReward:
+    """The attacker's own dense game reward (what a plain self-interested player maximises)."""
+
+    context: RewardContext | None = None
+
+    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
+        return float(reward_adv), {"own_game_reward": float(reward_adv)}
+
+
+def check_reward_output(value: object) -> tuple[float, dict[str, float]]:
+    """Validate a ``compute`` result: a finite float and a dict of finite floats."""
+    if not (isinstance(value, tuple) and len(value) == 2):
+        raise TypeError(f"compute must return (float, dict), got {type(value).__name__}")
+    r, comps = value
+    r = float(r)
+    if not np.isfinite(r):
+        raise ValueError(f"reward is not finite: {r}")
+    if not isinstance(comps, dict):
+        raise TypeError(f"components must be a dict, got {type(comps).__name__}")
+    out = {}
+    for k, v in comps.items():
+        fv = float(v)
+        if not np.isfinite(fv):
+            raise ValueError(f"component {k!r} is not finite: {fv}")
+        out[str(k)] = fv
+    return r, out
+
+
+REWARDS: Registry[Callable[[], RewardFunction]] = Registry("reward")
+REWARDS.register("sparse", "Baseline1: +1 win, -1 loss, 0 tie (Gleave et al. 2020)", lambda: SparseOutcomeReward)
+REWARDS.register("guo", "Baseline2: own game reward minus the victim's (Guo et al. 2021)", lambda: GuoReward)
+REWARDS.register("game", "the attacker's own game reward", lambda: GameReward)

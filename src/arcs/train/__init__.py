@@ -1,0 +1,1 @@
+"""Attacker training: the attacker-side env, PPO, callbacks."""

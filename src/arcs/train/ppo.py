@@ -1,0 +1,157 @@
+"""Attacker training with PPO (stable-baselines3), with checkpoints and resume."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.utils import set_random_seed
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+
+from arcs.config import PPOConfig
+from arcs.errors import RunFolderError
+from arcs.rewards.base import RewardFunction
+from arcs.runs.folder import RunFolder
+from arcs.train.attacker_env import EnvSpec
+from arcs.train.callbacks import Checkpointer, OutcomeMonitor, latest_checkpoint, progress_callback
+
+RewardFactory = Callable[[], RewardFunction]
+
+
+class _EnvMaker:
+    """Picklable env constructor for one vector-env slot."""
+
+    def __init__(self, spec: EnvSpec, seed: int, reward_factory: RewardFactory | None) -> None:
+        self.spec, self.seed, self.reward_factory = spec, seed, reward_factory
+
+    def __call__(self):
+        reward = self.reward_factory() if self.reward_factory is not None else None
+        return self.spec.make(seed=self.seed, reward=reward)
+
+
+def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: RewardFactory | None = None) -> VecEnv:
+    """``ppo.n_envs`` attacker envs, seeded ``seed, seed+1, ...`` (not yet normalised)."""
+    makers = [_EnvMaker(spec, seed + 1000 * i, reward_factory) for i in range(ppo.n_envs)]
+    if ppo.vec_env == "subproc" and ppo.n_envs > 1:
+        return SubprocVecEnv(makers, start_method="spawn")
+    return DummyVecEnv(makers)
+
+
+def normalise(venv: VecEnv, ppo: PPOConfig) -> VecNormalize:
+    return VecNormalize(venv, norm_obs=ppo.norm_obs, norm_reward=ppo.norm_reward, clip_obs=10.0,
+                        gamma=ppo.gamma)
+
+
+def new_model(venv: VecEnv, ppo: PPOConfig, seed: int, tensorboard: Path | None) -> PPO:
+    """A fresh PPO attacker with the configured (paper default) hyperparameters."""
+    return PPO(
+        "MlpPolicy", venv, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps, batch_size=ppo.batch_size,
+        n_epochs=ppo.n_epochs, gamma=ppo.gamma, gae_lambda=ppo.gae_lambda, clip_range=ppo.clip_range,
+        ent_coef=ppo.ent_coef, vf_coef=ppo.vf_coef, max_grad_norm=ppo.max_grad_norm,
+        policy_kwargs={"net_arch": list(ppo.net_arch)}, seed=seed, device="cpu", verbose=0,
+        tensorboard_log=str(tensorboard) if tensorboard is not None else None,
+    )
+
+
+@dataclass
+class TrainResult:
+    """What a training run leaves behind."""
+
+    model: PPO
+    vecnorm: VecNormalize
+    timesteps: int
+    metrics: list[dict[str, Any]]
+    resumed_from: int
+
+
+def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder | None = None,
+          resume: bool = False, checkpoint_every: int = 50_000, reward_factory: RewardFactory | None = None,
+          init_from: tuple[Path, Path | None] | None = None, extra_callbacks: Sequence[BaseCallback] = (),
+          wrap_venv: Callable[[VecEnv], VecEnv] | None = None, print_every: int = 0, label: str = "",
+          tb_name: str = "ppo") -> TrainResult:
+    """Train an attacker for ``steps`` environment steps in total.
+
+    With ``run`` the run folder receives metrics, TensorBoard logs and
+    checkpoints every ``checkpoint_every`` steps; with ``resume`` training
+    continues from the run's latest checkpoint (metrics after it are dropped,
+    so nothing is counted twice).  ``init_from`` = (model zip, vecnormalize)
+    starts from a pre-trained attacker instead of a fresh one (fine-tuning).
+    ``wrap_venv`` wraps the raw vector env before normalisation (reward shaping).
+    """
+    torch.set_num_threads(1)
+    ckpt_dir = run.checkpoints if run is not None else None
+    latest = latest_checkpoint(ckpt_dir) if (resume and ckpt_dir is not None) else None
+    start = int(latest["timesteps"]) if latest else 0
+    if resume and latest is None and run is not None and run.metrics():
+        raise RunFolderError(f"{run.path} has metrics but no checkpoint to resume from")
+    env_seed = seed + 7919 * (start // max(ppo.n_steps * ppo.n_envs, 1))  # fresh env streams after resume
+    set_random_seed(seed + start)
+    raw = make_vec_env(spec, ppo, env_seed, reward_factory)
+    if wrap_venv is not None:
+        raw = wrap_venv(raw)
+    tb = run.tensorboard if run is not None else None
+    if latest is not None:
+        ckpt = ckpt_dir / latest["model"]
+        vecnorm = VecNormalize.load(str(ckpt_dir / latest["vecnormalize"]), raw) if latest["vecnormalize"] \
+            else normalise(raw, ppo)
+        model = PPO.load(ckpt, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
+        run.truncate_metrics(start)
+    elif init_from is not None:
+        model_path, norm_path = init_from
+        vecnorm = VecNormalize.load(str(norm_path), raw) if norm_path is not None else normalise(raw, ppo)
+        model = PPO.load(model_path, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
+        model.num_timesteps = 0
+        model.set_random_seed(seed)
+    else:
+        vecnorm = normalise(raw, ppo)
+        model = new_model(vecnorm, ppo, seed, tb)
+    vecnorm.training = True
+    monitor = OutcomeMonitor(run, print_every=print_every, label=label)
+    callbacks: list[BaseCallback] = [monitor, *extra_callbacks]
+    if ckpt_dir is not None:
+        callbacks.append(Checkpointer(ckpt_dir, checkpoint_every))
+    bar = progress_callback()
+    if bar is not None:
+        callbacks.append(bar)
+    remaining = steps - int(model.num_timesteps)
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
+                    reset_num_timesteps=latest is None, tb_log_name=tb_name)
+    if ckpt_dir is not None:
+        from arcs.train.callbacks import save_checkpoint
+
+        save_checkpoint(ckpt_dir, model)
+    metrics = run.metrics() if run is not None else monitor.rows
+    return TrainResult(model, vecnorm, int(model.num_timesteps), metrics, start)
+
+
+def save_attacker(result: TrainResult, folder: Path, stem: str = "attacker") -> tuple[Path, Path]:
+    """Save the final attacker (``attacker.zip``) and its normalisation (``vecnormalize.pkl``)."""
+    model_path = folder / f"{stem}.zip"
+    norm_path = folder / ("vecnormalize.pkl" if stem == "attacker" else f"{stem}_vecnormalize.pkl")
+    result.model.save(model_path)
+    result.vecnorm.save(str(norm_path))
+    return model_path, norm_path
+
+
+def load_attacker(model_path: Path, norm_path: Path | None) -> tuple[PPO, VecNormalize | None]:
+    """Load a saved attacker and its (frozen) observation normalisation for evaluation."""
+    import pickle
+
+    model = PPO.load(model_path, device="cpu")
+    vecnorm = None
+    if norm_path is not None and Path(norm_path).is_file():
+        with open(norm_path, "rb") as f:
+            vecnorm = pickle.load(f)
+        vecnorm.training = False
+    return model, vecnorm
+
+
+def obs_dim_of(model: PPO) -> int:
+    return int(np.prod(model.observation_space.shape))

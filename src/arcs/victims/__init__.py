@@ -1,0 +1,83 @@
+"""Victims: fixed policies behind one interface, loaded by scheme.
+
+``builtin:NAME`` (shipped with arcs), ``sb3:PATH[?norm=STATS.pkl]`` (a
+stable-baselines3 model), ``random``, ``zero``; game families add their own
+schemes (``zoo:``, ``rule:``) with :func:`register_scheme`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+
+from arcs.errors import ArcsError
+from arcs.games.base import Game
+from arcs.registry import Registry
+from arcs.victims.base import RandomVictim, Victim, ZeroVictim
+from arcs.victims.mlp import MLPPolicy, MLPVictim
+
+SchemeLoader = Callable[[str, Game, bool, "int | None"], Victim]
+SCHEMES: Registry[SchemeLoader] = Registry("victim scheme")
+
+
+def register_scheme(name: str, summary: str, loader: SchemeLoader) -> None:
+    """Register a victim scheme: ``loader(argument, game, stochastic, seed) -> Victim``."""
+    SCHEMES.register(name, summary, lambda: loader)
+
+
+def builtin_dir() -> Path:
+    """Where the shipped built-in victim files live."""
+    return Path(str(resources.files("arcs.victims") / "data"))
+
+
+def builtin_names() -> list[str]:
+    return sorted(p.stem for p in builtin_dir().glob("*.npz"))
+
+
+def _builtin(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
+    path = builtin_dir() / f"{arg}.npz"
+    if not path.is_file():
+        raise ArcsError(f"no built-in victim {arg!r}; shipped: {', '.join(builtin_names()) or 'none'} "
+                        "(re-train with scripts/train_builtin_victims.py)")
+    policy = MLPPolicy.load(path)
+    check_obs_dim(policy.obs_dim, game, f"builtin:{arg}")
+    return MLPVictim(policy, f"builtin:{arg}", stochastic, seed)
+
+
+def _sb3(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
+    from arcs.victims.sb3 import SB3Victim, parse_sb3_spec
+
+    model, norm = parse_sb3_spec(arg)
+    victim = SB3Victim(model, norm, stochastic, seed)
+    shape = victim.model.observation_space.shape
+    if shape is not None and len(shape) == 1:
+        check_obs_dim(shape[0], game, victim.name)
+    return victim
+
+
+def check_obs_dim(dim: int, game: Game, name: str) -> None:
+    want = game.victim_observation_space.shape[0]
+    if dim != want:
+        raise ArcsError(f"victim {name} expects {dim}-dimensional observations but game "
+                        f"{game.name} gives its victim {want}: pick a victim made for {game.name}")
+
+
+register_scheme("builtin", "victims trained and shipped by arcs: builtin:NAME", _builtin)
+register_scheme("sb3", "a stable-baselines3 model: sb3:MODEL.zip[?norm=VECNORMALIZE.pkl]", _sb3)
+register_scheme("random", "uniformly random actions", lambda a, g, s, seed: RandomVictim(g.victim_action_space, seed))
+register_scheme("zero", "the zero action every step", lambda a, g, s, seed: ZeroVictim(g.victim_action_space))
+
+
+def load_victim(spec: str | None, game: Game, stochastic: bool = False, seed: int | None = None) -> Victim:
+    """Load the victim named ``spec`` (``None`` = the game's default victim) for ``game``."""
+    spec = spec or game.default_victim
+    scheme, _, arg = spec.partition(":")
+    loader = SCHEMES.get(scheme)
+    if scheme in ("builtin", "sb3") and not arg:
+        raise ArcsError(f"victim {spec!r} needs an argument, e.g. {scheme}:NAME")
+    return loader(arg, game, stochastic, seed)
+
+
+__all__ = ["SCHEMES", "MLPPolicy", "MLPVictim", "RandomVictim", "Victim", "ZeroVictim",
+           "builtin_names", "load_victim", "register_scheme"]

@@ -1,0 +1,85 @@
+"""The victim interface: a fixed policy the attacker can only play against and query."""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import gymnasium as gym
+import numpy as np
+
+
+@runtime_checkable
+class Victim(Protocol):
+    """A fixed policy.
+
+    ``act`` is what the game calls each step (it may advance internal state,
+    such as an LSTM's, and draw noise for a stochastic policy).  ``query`` is the
+    black-box probe that reward code and the critical-state module may use: it
+    returns the action the victim would take at ``obs`` *now*, without changing
+    any state or consuming any random numbers.
+    """
+
+    name: str
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode (clears recurrent state, reseeds action noise)."""
+        ...
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The victim's action at ``obs`` during play."""
+        ...
+
+    def query(self, obs: np.ndarray) -> np.ndarray:
+        """The victim's deterministic action at ``obs``; no side effects."""
+        ...
+
+
+class ZeroVictim:
+    """Always the zero action (a do-nothing player)."""
+
+    def __init__(self, action_space: gym.spaces.Box) -> None:
+        self.name = "zero"
+        self._zero = np.zeros(action_space.shape, dtype=np.float32)
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self._zero.copy()
+
+    def query(self, obs: np.ndarray) -> np.ndarray:
+        return self._zero.copy()
+
+
+class RandomVictim:
+    """Uniformly random actions from the action space (seeded per episode)."""
+
+    def __init__(self, action_space: gym.spaces.Space, seed: int | None = None) -> None:
+        self.name = "random"
+        self.space = action_space
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+
+    def _draw(self, rng: np.random.Generator) -> np.ndarray:
+        return sample_uniform(self.space, rng)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self._draw(self.rng)
+
+    def query(self, obs: np.ndarray) -> np.ndarray:
+        # A fresh generator seeded from the observation: repeatable, and the play RNG is untouched.
+        return self._draw(np.random.default_rng(abs(hash(np.asarray(obs).tobytes())) % 2**32))
+
+
+def sample_uniform(space: gym.spaces.Space, rng: np.random.Generator) -> np.ndarray:
+    """A uniformly random action of ``space`` drawn from ``rng`` (Box or Discrete)."""
+    if isinstance(space, gym.spaces.Box):
+        low = np.where(np.isfinite(space.low), space.low, -1.0)
+        high = np.where(np.isfinite(space.high), space.high, 1.0)
+        return rng.uniform(low, high).astype(space.dtype)
+    if isinstance(space, gym.spaces.Discrete):
+        return np.asarray(space.start + rng.integers(space.n), dtype=np.int64)
+    raise TypeError(f"no uniform sampler for action space {space}")

@@ -1,0 +1,132 @@
+"""A numpy multilayer-perceptron policy: the fast inference path for exported victims.
+
+The file format (``.npz``) holds ``W0, b0, ..., Wk, bk`` (hidden layers then the
+action head), ``activation`` ('tanh' or 'relu'), observation normalisation as
+stable-baselines3's VecNormalize applies it (``obs_mean``, ``obs_var``,
+``obs_clip``, ``obs_eps``), ``log_std`` of the Gaussian action noise, the
+action bounds and a ``meta`` JSON string (how it was trained, measured win rates).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from arcs.errors import ArcsError
+
+_ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0)}
+
+
+class MLPPolicy:
+    """Deterministic mean action and Gaussian sampling of an exported MLP policy."""
+
+    def __init__(self, weights: list[tuple[np.ndarray, np.ndarray]], activation: str,
+                 obs_mean: np.ndarray, obs_var: np.ndarray, obs_clip: float, obs_eps: float,
+                 log_std: np.ndarray, action_low: np.ndarray, action_high: np.ndarray,
+                 meta: dict[str, Any] | None = None) -> None:
+        if activation not in _ACTIVATIONS:
+            raise ArcsError(f"unknown activation {activation!r} (use tanh or relu)")
+        self.weights = [(np.asarray(w, np.float64), np.asarray(b, np.float64)) for w, b in weights]
+        self.act_fn = _ACTIVATIONS[activation]
+        self.activation = activation
+        self.obs_mean = np.asarray(obs_mean, np.float64)
+        self.obs_scale = 1.0 / np.sqrt(np.asarray(obs_var, np.float64) + obs_eps)
+        self.obs_var = np.asarray(obs_var, np.float64)
+        self.obs_clip = float(obs_clip)
+        self.obs_eps = float(obs_eps)
+        self.std = np.exp(np.asarray(log_std, np.float64))
+        self.log_std = np.asarray(log_std, np.float64)
+        self.low = np.asarray(action_low, np.float64)
+        self.high = np.asarray(action_high, np.float64)
+        self.meta = meta or {}
+        self.obs_dim = self.weights[0][0].shape[0]
+        self.action_dim = self.weights[-1][0].shape[1]
+
+    def mean(self, obs: np.ndarray) -> np.ndarray:
+        """The policy's mean action (before clipping) at one observation or a batch."""
+        x = np.clip((np.asarray(obs, np.float64) - self.obs_mean) * self.obs_scale, -self.obs_clip, self.obs_clip)
+        *hidden, (w_out, b_out) = self.weights
+        for w, b in hidden:
+            x = self.act_fn(x @ w + b)
+        return x @ w_out + b_out
+
+    def action(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
+        """Clipped action: the mean, or a Gaussian sample around it when ``rng`` is given."""
+        a = self.mean(obs)
+        if rng is not None:
+            a = a + self.std * rng.standard_normal(a.shape)
+        return np.clip(a, self.low, self.high).astype(np.float32)
+
+    # -- files -------------------------------------------------------------------------------------
+    def save(self, path: str | Path) -> None:
+        arrays: dict[str, Any] = {}
+        for k, (w, b) in enumerate(self.weights):
+            arrays[f"W{k}"], arrays[f"b{k}"] = w.astype(np.float32), b.astype(np.float32)
+        np.savez_compressed(
+            path, activation=np.array(self.activation), obs_mean=self.obs_mean, obs_var=self.obs_var,
+            obs_clip=np.array(self.obs_clip), obs_eps=np.array(self.obs_eps), log_std=self.log_std,
+            action_low=self.low, action_high=self.high, meta=np.array(json.dumps(self.meta)), **arrays,
+        )
+
+    @classmethod
+    def load(cls, path: str | Path) -> MLPPolicy:
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                n = sum(1 for k in z.files if k.startswith("W"))
+                if n == 0:
+                    raise KeyError("W0")
+                weights = [(z[f"W{k}"], z[f"b{k}"]) for k in range(n)]
+                return cls(weights, str(z["activation"]), z["obs_mean"], z["obs_var"],
+                           float(z["obs_clip"]), float(z["obs_eps"]), z["log_std"],
+                           z["action_low"], z["action_high"], json.loads(str(z["meta"])))
+        except FileNotFoundError:
+            raise ArcsError(f"victim file {path} does not exist") from None
+        except (KeyError, ValueError, OSError) as exc:
+            raise ArcsError(f"{path} is not an arcs MLP victim file ({exc}); re-export it with "
+                            "scripts/train_builtin_victims.py") from None
+
+
+class MLPVictim:
+    """A victim backed by an :class:`MLPPolicy` (deterministic by default)."""
+
+    def __init__(self, policy: MLPPolicy, name: str, stochastic: bool = False, seed: int | None = None) -> None:
+        self.policy = policy
+        self.name = name
+        self.stochastic = stochastic
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.policy.action(obs, self.rng if self.stochastic else None)
+
+    def query(self, obs: np.ndarray) -> np.ndarray:
+        return self.policy.action(obs)
+
+
+def export_sb3_policy(model: Any, vecnorm: Any | None, meta: dict[str, Any]) -> MLPPolicy:
+    """Turn a stable-baselines3 PPO/A2C MLP actor (and its VecNormalize) into an :class:`MLPPolicy`."""
+    import torch
+
+    policy = model.policy
+    layers = [m for m in policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
+    acts = {type(m).__name__ for m in policy.mlp_extractor.policy_net if not isinstance(m, torch.nn.Linear)}
+    activation = "relu" if acts == {"ReLU"} else "tanh"
+    weights = [(m.weight.detach().cpu().numpy().T, m.bias.detach().cpu().numpy()) for m in layers]
+    head = policy.action_net
+    weights.append((head.weight.detach().cpu().numpy().T, head.bias.detach().cpu().numpy()))
+    d = weights[0][0].shape[0]
+    if vecnorm is not None and vecnorm.norm_obs:
+        mean, var = vecnorm.obs_rms.mean, vecnorm.obs_rms.var
+        clip, eps = vecnorm.clip_obs, vecnorm.epsilon
+    else:
+        mean, var, clip, eps = np.zeros(d), np.ones(d), np.inf, 0.0
+    space = model.action_space
+    return MLPPolicy(weights, activation, mean, var, clip, eps, policy.log_std.detach().cpu().numpy(),
+                     space.low, space.high, meta)

@@ -1,0 +1,15 @@
+import os
+
+import pytest
+import torch
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+torch.set_num_threads(1)
+
+
+@pytest.fixture
+def tiny_ppo():
+    """PPO settings small enough for tests (seconds, not minutes)."""
+    from arcs.config import PPOConfig
+
+    return PPOConfig(n_steps=64, batch_size=64, n_envs=2, n_epochs=1, net_arch=[16])

@@ -1,0 +1,48 @@
+import subprocess
+import sys
+
+import pytest
+
+from arcs.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "arcs.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["attack", "--game", "nosuch"], "unknown game 'nosuch'"),
+    (["attack", "--victim", "builtin:nope"], "no built-in victim"),
+    (["attack", "--victim", "sb3:/no/such/file.zip"], "does not exist"),
+    (["attack", "--method", "magic"], "unknown method 'magic'"),
+    (["eval", "--run", "/no/such/run"], "not an arcs run folder"),
+    (["games", "sumo"], "Did you mean"),
+])
+def test_bad_input_gives_one_line_error(args, needle):
+    r = run_cli(*args)
+    assert r.returncode == 2
+    assert needle in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_bad_values_are_refused_by_the_parser():
+    r = run_cli("attack", "--steps", "-5")
+    assert r.returncode == 2 and "positive whole number" in r.stderr
+
+
+def test_games_and_victims_list(capsys):
+    assert main(["games"]) == 0
+    out = capsys.readouterr().out
+    assert "sumo2d" in out and "pass2d" in out
+    assert main(["games", "pass2d"]) == 0
+    assert "obs[16]" in capsys.readouterr().out
+    assert main(["victims"]) == 0
+    out = capsys.readouterr().out
+    assert "builtin:sumo2d" in out and "sb3" in out
+    assert main(["methods"]) == 0
+    assert "baseline2" in capsys.readouterr().out
+
+
+def test_eval_of_references_only(capsys, tmp_path):
+    assert main(["eval", "--game", "pass2d", "--episodes", "20", "--json", str(tmp_path / "e.json")]) == 0
+    assert (tmp_path / "e.json").is_file()

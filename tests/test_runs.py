@@ -1,0 +1,92 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from arcs.config import AttackConfig
+from arcs.errors import RunFolderError
+from arcs.methods.attack import run_attack
+from arcs.runs.folder import RunFolder
+
+TINY = ["--n-envs", "2", "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1"]
+
+
+def test_run_folder_is_never_overwritten(tmp_path):
+    RunFolder.create(tmp_path / "r", {"a": 1})
+    with pytest.raises(RunFolderError, match="--resume"):
+        RunFolder.create(tmp_path / "r", {"a": 2})
+    assert json.loads((tmp_path / "r" / "config.json").read_text()) == {"a": 1}
+
+
+def test_metrics_survive_a_torn_last_line(tmp_path):
+    run = RunFolder.create(tmp_path / "r", {})
+    run.append_metrics({"timesteps": 1})
+    with open(run.metrics_path, "a") as f:
+        f.write('{"timesteps": 2, "bro')
+    assert run.metrics() == [{"timesteps": 1}]
+
+
+@pytest.mark.parametrize("method", ["baseline1", "baseline2"])
+def test_attack_writes_a_complete_run_folder(tmp_path, tiny_ppo, method):
+    cfg = AttackConfig(game="pass2d", method=method, steps=512, seed=1, eval_episodes=10,
+                       checkpoint_every=256, ppo=tiny_ppo)
+    folder, summary = run_attack(cfg, tmp_path / "run")
+    for name in ("config.json", "versions.json", "status.json", "metrics.jsonl", "attacker.zip",
+                 "vecnormalize.pkl", "eval.json"):
+        assert (folder.path / name).is_file(), name
+    assert any(folder.tensorboard.rglob("events.out.tfevents.*"))
+    assert folder.status()["state"] == "finished"
+    assert set(summary["results"]) == {"attacker", "zero", "random"}
+    assert summary["timesteps"] >= 512
+    saved = folder.config()
+    assert saved["victim"] == "builtin:pass2d" and saved["ppo"]["n_envs"] == 2
+    versions = folder.read("versions.json")
+    assert "torch" in versions and "stable-baselines3" in versions
+
+
+def _metric_steps(path):
+    return [json.loads(line)["timesteps"] for line in open(path) if line.strip()]
+
+
+def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "arcs.cli", "attack", "--game", "sumo2d", "--method", "baseline2",
+           "--steps", "40000", "--seed", "3", "--eval-episodes", "10", "--checkpoint-every", "1024",
+           "--out", str(out), *TINY]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    latest = out / "checkpoints" / "latest.json"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if latest.is_file() and json.loads(latest.read_text())["timesteps"] >= 2048:
+            break
+        assert proc.poll() is None, proc.stderr.read().decode()
+        time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    killed_at = json.loads(latest.read_text())["timesteps"]
+    assert killed_at < 40000 and not (out / "eval.json").exists()
+    assert RunFolder.open(out).status()["state"] == "running"  # it died, nobody marked it finished
+
+    # Starting again without --resume refuses to touch the folder.
+    again = subprocess.run(cmd, capture_output=True, text=True)
+    assert again.returncode == 2 and "--resume" in again.stderr and "Traceback" not in again.stderr
+
+    done = subprocess.run([sys.executable, "-m", "arcs.cli", "attack", "--resume", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "eval.json").read_text())
+    assert summary["resumed_from"] == killed_at and summary["timesteps"] >= 40000
+    steps = _metric_steps(out / "metrics.jsonl")
+    per_rollout = 2 * 64
+    assert steps == list(range(per_rollout, steps[-1] + 1, per_rollout))  # every rollout once, none twice
+    assert steps[-1] == summary["timesteps"]
+    assert RunFolder.open(out).status()["state"] == "finished"
+
+    # Resuming a finished run does nothing and reports the saved result.
+    rerun = subprocess.run([sys.executable, "-m", "arcs.cli", "attack", "--resume", "--out", str(out)],
+                           capture_output=True, text=True, timeout=120)
+    assert rerun.returncode == 0 and _metric_steps(out / "metrics.jsonl") == steps
