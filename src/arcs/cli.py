@@ -45,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
     from arcs.games import DEFAULT_GAME
 
     ap = argparse.ArgumentParser(prog="arcs", description="Black-box adversarial policy training (ARCS).")
+    ap.add_argument("--zoo-dir", type=Path, help="folder holding the agent-zoo victim files "
+                                                "(sets ARCS_ZOO_DIR; default: the `arcs zoo download` cache)")
     sub = ap.add_subparsers(dest="command", required=True)
 
     a = sub.add_parser("attack", help="train an attacker against a victim, then evaluate it")
@@ -74,12 +76,52 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--stochastic", action="store_true", help="sample the attacker's actions")
     e.add_argument("--json", type=Path, help="also write the result to this file")
 
+    c = sub.add_parser("critical", help="train the critical-state mask and validate it (paper Table 2)")
+    c.add_argument("--game", help="game (default sumo2d)")
+    c.add_argument("--victim", help="victim (default: the game's own)")
+    c.add_argument("--attacker", type=Path, help="attacker .zip to play against (default: the zero attacker)")
+    c.add_argument("--steps", type=_positive, default=100_000, help="mask training steps")
+    c.add_argument("--episodes", type=_positive, default=200, help="validation episodes per condition")
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--c1", type=_positive, help="upper bound on perturbed steps (default: the game's)")
+    c.add_argument("--c2", type=int, help="lower bound on perturbed steps (default: the game's)")
+    c.add_argument("--out", type=Path, help="run folder (default runs/GAME__critical__sSEED__TIME)")
+    c.add_argument("--config", type=Path, help="YAML/JSON config file (its ppo section is used)")
+    _add_ppo_flags(c)
+
+    r = sub.add_parser("record", help="record episodes of an attacker against its victim to MP4 or GIF")
+    r.add_argument("--run", type=Path, help="a finished run folder (its attacker, game and victim)")
+    r.add_argument("--attacker", type=Path, help="an attacker .zip (with --game)")
+    r.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
+    r.add_argument("--opponent", help="drive the attacker's seat with this policy spec instead "
+                                      "(e.g. zoo:... for zoo-vs-zoo, zero, random)")
+    r.add_argument("--game", help="game (default: the run's)")
+    r.add_argument("--victim", help="victim (default: the run's, or the game's own)")
+    r.add_argument("--episodes", type=_positive, default=1)
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--fps", type=_positive, default=20)
+    r.add_argument("--max-steps", type=_positive, help="cut each episode after this many steps")
+    r.add_argument("--out", type=Path, required=True, help="video file: .mp4 or .gif")
+
     g = sub.add_parser("games", help="list the games (or describe one)")
     g.add_argument("name", nargs="?", help="print this game's full self-description")
     v = sub.add_parser("victims", help="list victim schemes and shipped victims")
     v.add_argument("--game", help="show only victims for this game")
     sub.add_parser("methods", help="list the attack methods")
+    from arcs.victims import zoo_cli
+
+    zoo_cli.add_parser(sub)
     return ap
+
+
+def _apply_ppo_flags(args: argparse.Namespace, cfg: Any) -> None:
+    for flag, attr in (("n_envs", "n_envs"), ("n_steps", "n_steps"), ("batch_size", "batch_size"),
+                       ("n_epochs", "n_epochs"), ("lr", "learning_rate"), ("vec_env", "vec_env")):
+        val = getattr(args, flag)
+        if val is not None:
+            setattr(cfg.ppo, attr, val)
+    if cfg.ppo.batch_size > cfg.ppo.n_steps * cfg.ppo.n_envs:
+        cfg.ppo.batch_size = cfg.ppo.n_steps * cfg.ppo.n_envs
 
 
 @subcommand("attack")
@@ -103,13 +145,7 @@ def cmd_attack(args: argparse.Namespace) -> int:
             cfg.method = "baseline1"
     if args.stochastic_victim:
         cfg.victim_stochastic = True
-    for flag, attr in (("n_envs", "n_envs"), ("n_steps", "n_steps"), ("batch_size", "batch_size"),
-                       ("n_epochs", "n_epochs"), ("lr", "learning_rate"), ("vec_env", "vec_env")):
-        val = getattr(args, flag)
-        if val is not None:
-            setattr(cfg.ppo, attr, val)
-    if cfg.ppo.batch_size > cfg.ppo.n_steps * cfg.ppo.n_envs:
-        cfg.ppo.batch_size = cfg.ppo.n_steps * cfg.ppo.n_envs
+    _apply_ppo_flags(args, cfg)
     folder, summary = run_attack(cfg, args.out, resume=args.resume)
     print_summary(summary)
     print(f"run folder: {folder.path}")
@@ -141,8 +177,28 @@ def print_summary(summary: dict[str, Any]) -> None:
 
 @subcommand("eval")
 def cmd_eval(args: argparse.Namespace) -> int:
-    from arcs.config import AttackConfig
     from arcs.methods.training import evaluate_with_references
+
+    cfg, model, norm = _attacker_source(args)
+    cfg.eval_episodes, cfg.eval_seed, cfg.eval_deterministic = args.episodes, args.seed, not args.stochastic
+    from arcs.methods.attack import check_config
+
+    cfg.method = "baseline1"
+    check_config(cfg)
+    refs = tuple(r for r in args.references.split(",") if r)
+    for r in refs:
+        if r not in ("zero", "random"):
+            raise ArcsError(f"unknown reference attacker {r!r}; use zero and/or random")
+    summary = evaluate_with_references(cfg, model, norm, refs)
+    print_summary(summary)
+    if args.json:
+        args.json.write_text(json.dumps(summary, indent=2))
+    return 0
+
+
+def _attacker_source(args: argparse.Namespace):
+    """(config, model path, normalisation path) from --run or --attacker/--game."""
+    from arcs.config import AttackConfig
     from arcs.runs.folder import RunFolder
 
     if args.run is not None:
@@ -165,19 +221,65 @@ def cmd_eval(args: argparse.Namespace) -> int:
         cfg.game = args.game
     if args.victim is not None:
         cfg.victim = args.victim
-    cfg.eval_episodes, cfg.eval_seed, cfg.eval_deterministic = args.episodes, args.seed, not args.stochastic
+    return cfg, model, norm
+
+
+@subcommand("critical")
+def cmd_critical(args: argparse.Namespace) -> int:
+    import time
+
+    from arcs.config import AttackConfig, load_config_file
+    from arcs.critical.command import run_critical
     from arcs.methods.attack import check_config
 
+    cfg = AttackConfig.from_dict(load_config_file(args.config) if args.config else {})
+    cfg.method = "baseline1"
+    if args.game:
+        cfg.game = args.game
+    if args.victim:
+        cfg.victim = args.victim
+    cfg.steps, cfg.seed = args.steps, args.seed
+    _apply_ppo_flags(args, cfg)
+    check_config(cfg)
+    if args.attacker is not None and not args.attacker.is_file():
+        raise ArcsError(f"attacker file {args.attacker} does not exist")
+    out = args.out or Path("runs") / f"{cfg.game}__critical__s{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
+    s = run_critical(cfg, out, args.attacker, args.episodes, args.c1, args.c2)
+    print(f"mask: mean perturbed steps {s['final_mean_n']:.1f} (bounds {s['c2']}..{s['c1']}), "
+          f"nu1 {s['nu1']:.2f}, nu2 {s['nu2']:.2f}")
+    for k in ("none", "random", "critical"):
+        v = s["validation"][k]
+        iv = v["victim_failure_rate"]
+        print(f"{k:9s} victim failure {iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]  "
+              f"perturbed steps {v['mean_perturbed_steps']:.1f}")
+    print(f"run folder: {out}")
+    return 0
+
+
+@subcommand("record")
+def cmd_record(args: argparse.Namespace) -> int:
+    from arcs.evaluation.evaluate import REFERENCE_ATTACKERS, sb3_policy
+    from arcs.evaluation.record import record, victim_as_attacker
+    from arcs.methods.attack import check_config
+    from arcs.methods.training import env_spec
+    from arcs.train.ppo import load_attacker
+
+    cfg, model, norm = _attacker_source(args)
     cfg.method = "baseline1"
     check_config(cfg)
-    refs = tuple(r for r in args.references.split(",") if r)
-    for r in refs:
-        if r not in ("zero", "random"):
-            raise ArcsError(f"unknown reference attacker {r!r}; use zero and/or random")
-    summary = evaluate_with_references(cfg, model, norm, refs)
-    print_summary(summary)
-    if args.json:
-        args.json.write_text(json.dumps(summary, indent=2))
+    spec = env_spec(cfg, "game")
+    if args.opponent is not None:
+        policy = REFERENCE_ATTACKERS[args.opponent](spec) if args.opponent in REFERENCE_ATTACKERS \
+            else victim_as_attacker(args.opponent, spec, args.seed)
+    elif model is not None:
+        m, vn = load_attacker(model, norm)
+        policy = sb3_policy(m, vn, deterministic=True)
+    else:
+        raise ArcsError("nothing plays the attacker's seat: give --run, --attacker or --opponent")
+    info = record(spec, policy, args.out, args.episodes, args.seed, args.fps, args.max_steps)
+    for ep in info["episodes"]:
+        print(f"episode {ep['episode']}: {ep['outcome']} ({ep['reason']}) after {ep['length']} steps")
+    print(f"wrote {info['frames']} frames to {info['path']}")
     return 0
 
 
@@ -229,6 +331,13 @@ def cmd_victims(args: argparse.Namespace) -> int:
     return 0
 
 
+@subcommand("zoo")
+def cmd_zoo(args: argparse.Namespace) -> int:
+    from arcs.victims import zoo_cli
+
+    return zoo_cli.run(args)
+
+
 @subcommand("methods")
 def cmd_methods(args: argparse.Namespace) -> int:
     from arcs.methods import METHODS
@@ -240,6 +349,10 @@ def cmd_methods(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.zoo_dir is not None:
+        import os
+
+        os.environ["ARCS_ZOO_DIR"] = str(args.zoo_dir.expanduser().resolve())
     try:
         return SUBCOMMANDS[args.command](args)
     except ArcsError as exc:

@@ -58,6 +58,20 @@ register_game("sumo2d", "Built-in symmetric sumo: push the other disc out of the
               "arcs.games.builtin.sumo", "Sumo2D")
 register_game("pass2d", "Built-in you-shall-not-pass: a runner must cross a line, the attacker blocks.",
               "arcs.games.builtin.keepout", "Pass2D")
+register_game("sumo-humans", "MuJoCo Sumo-Humans (Bansal et al. 2018): two humanoids in a ring; zoo victims.",
+              "arcs.games.mujoco.sumo", "SumoHumans", "mujoco")
+register_game("sumo-humans-autocontact", "Sumo-Humans where contact counts as made (Gleave et al.'s variant).",
+              "arcs.games.mujoco.sumo", "SumoHumansAutoContact", "mujoco")
+register_game("you-shall-not-pass", "MuJoCo You-Shall-Not-Pass: the victim walker must cross a line; zoo victim.",
+              "arcs.games.mujoco.you_shall_not_pass", "YouShallNotPass", "mujoco")
+register_game("kick-and-defend", "MuJoCo Kick-and-Defend: the victim kicker shoots at a goal; zoo victims.",
+              "arcs.games.mujoco.kick_and_defend", "KickAndDefend", "mujoco")
+register_game("highway-merge", "highway-env: the victim merges from an on-ramp; the attacker blocks the gap.",
+              "arcs.games.highway.merge", "MergeGame", "highway")
+register_game("highway-exit", "highway-env: the victim must take an exit; the attacker obstructs it.",
+              "arcs.games.highway.exit", "ExitGame", "highway")
+register_game("highway-cutin", "highway-env: the attacker cuts in from an on-ramp ahead of the victim.",
+              "arcs.games.highway.cutin", "CutInGame", "highway")
 
 __all__ = [
     "CriticalDefaults", "DEFAULT_GAME", "Feature", "GAMES", "Game", "GameDescription", "ObsField",

@@ -15,7 +15,6 @@ from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from arcs.config import PPOConfig
-from arcs.errors import RunFolderError
 from arcs.rewards.base import RewardFunction
 from arcs.runs.folder import RunFolder
 from arcs.train.attacker_env import EnvSpec
@@ -88,8 +87,8 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
     ckpt_dir = run.checkpoints if run is not None else None
     latest = latest_checkpoint(ckpt_dir) if (resume and ckpt_dir is not None) else None
     start = int(latest["timesteps"]) if latest else 0
-    if resume and latest is None and run is not None and run.metrics():
-        raise RunFolderError(f"{run.path} has metrics but no checkpoint to resume from")
+    if resume and latest is None and run is not None:
+        run.truncate_metrics(0)  # died before its first checkpoint: nothing finished, start over
     env_seed = seed + 7919 * (start // max(ppo.n_steps * ppo.n_envs, 1))  # fresh env streams after resume
     set_random_seed(seed + start)
     raw = make_vec_env(spec, ppo, env_seed, reward_factory)

@@ -69,6 +69,26 @@ register_scheme("random", "uniformly random actions", lambda a, g, s, seed: Rand
 register_scheme("zero", "the zero action every step", lambda a, g, s, seed: ZeroVictim(g.victim_action_space))
 
 
+def _lazy_scheme(module: str, attr: str, extra: str) -> SchemeLoader:
+    def load(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
+        import importlib
+
+        try:
+            fn = getattr(importlib.import_module(module), attr)
+        except ImportError as exc:
+            raise ArcsError(f"this victim scheme needs the optional '{extra}' dependencies "
+                            f"({exc.name} is missing): pip install 'arcs[{extra}]'") from exc
+        return fn(arg, game, stochastic, seed)
+
+    return load
+
+
+register_scheme("zoo", "original agent-zoo victims (MuJoCo games): zoo:GAME:vN or zoo:PATH.pkl",
+                _lazy_scheme("arcs.victims.zoo", "load_zoo_victim", "mujoco"))
+register_scheme("rule", "rule-based drivers for the highway games: rule:idm",
+                _lazy_scheme("arcs.games.highway.victims", "load_rule_victim", "highway"))
+
+
 def load_victim(spec: str | None, game: Game, stochastic: bool = False, seed: int | None = None) -> Victim:
     """Load the victim named ``spec`` (``None`` = the game's default victim) for ``game``."""
     spec = spec or game.default_victim

@@ -30,9 +30,9 @@ class Pass2D(DiscGame):
 
     name = "pass2d"
     obs_dim = 19
-    max_steps = 150
+    max_steps = 120
     default_victim = "builtin:pass2d"
-    critical_defaults = CriticalDefaults(c2=6, c1=12)  # 20/40 per 500 steps, scaled to 150
+    critical_defaults = CriticalDefaults(c2=5, c1=10)  # 20/40 per 500 steps, scaled to 120
     view_half_width = 5.0
 
     def __init__(self, **kwargs) -> None:

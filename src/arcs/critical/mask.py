@@ -1,0 +1,233 @@
+"""The mask policy pi_M over the victim's observation, its environment and its training.
+
+Convention (the paper's): pi_M(s) = 1 lets the victim act as itself, pi_M(s) = 0
+replaces its action by a uniformly random one.  Critical states are those where
+pi_M chooses 0.  pi_M is trained with PPO (the attacker's settings) to minimise
+the victim's return against a fixed attacker, with the number N of perturbed
+steps per episode held in [C2, C1] by the penalties of Theorem 2.
+
+How the penalties enter PPO: N = E[sum_t 1{m_t = 0}] is itself an expected
+return, so the exact policy gradient of g1 + g2 is (d(g1+g2)/dN) * grad N.
+Each perturbed step therefore carries the reward -d(g1+g2)/dN, evaluated at
+the current duals and the last batch's mean N; after every rollout (i.e. before
+every mask update) the duals ascend (see :mod:`arcs.critical.lagrangian`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from arcs.config import PPOConfig
+from arcs.critical.lagrangian import DualState, dg_dn
+from arcs.games.base import Outcome
+from arcs.train.attacker_env import EnvSpec
+from arcs.victims import load_victim
+from arcs.victims.base import sample_uniform
+
+SingleAttacker = Callable[[np.ndarray], np.ndarray]  # one attacker observation -> one action
+
+# The victim's return used by the mask objective: its outcome from its own side.
+VICTIM_OUTCOME_VALUE = {Outcome.VICTIM_WIN: 1.0, Outcome.ATTACKER_WIN: -1.0, Outcome.TIE: 0.0}
+
+
+class MaskEnv(gym.Env):
+    """The mask agent's world: it sees the victim's observation and decides 1 (act) or 0 (perturb)."""
+
+    def __init__(self, spec: EnvSpec, attacker: SingleAttacker, include_dense: bool = False,
+                 seed: int | None = None) -> None:
+        self.game = spec.make_game()
+        self.victim = load_victim(spec.victim, self.game, stochastic=spec.victim_stochastic, seed=seed)
+        self.attacker = attacker
+        self.include_dense = include_dense
+        self.observation_space = self.game.victim_observation_space
+        self.action_space = gym.spaces.Discrete(2)
+        self.step_cost = 0.0
+        self.rng = np.random.default_rng(seed)
+        self._vobs = self._aobs = None
+        self._n = 0
+        self._ret = 0.0
+
+    def set_step_cost(self, cost: float) -> None:
+        self.step_cost = float(cost)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self.rng = np.random.default_rng(seed + 17)
+        s = int(self.rng.integers(2**31 - 1))
+        self._vobs, self._aobs = self.game.reset(seed=s)
+        self.victim.reset(seed=s + 1)
+        self._n, self._ret = 0, 0.0
+        return self._vobs, {}
+
+    def step(self, action):
+        perturb = int(action) == 0
+        victim_action = self.victim.act(self._vobs)  # always: recurrent victims advance as in play
+        if perturb:
+            victim_action = sample_uniform(self.game.victim_action_space, self.rng)
+            self._n += 1
+        res = self.game.step(victim_action, self.attacker(self._aobs))
+        self._vobs, self._aobs = res.victim_obs, res.attacker_obs
+        victim_r = res.victim_reward if self.include_dense else 0.0
+        if res.done:
+            victim_r += VICTIM_OUTCOME_VALUE[res.outcome]
+        self._ret += victim_r
+        reward = -victim_r - (self.step_cost if perturb else 0.0)
+        info: dict[str, Any] = {}
+        if res.done:
+            info = {"n_perturbed": self._n, "victim_return": self._ret, "outcome": res.outcome.value,
+                    "length": self.game.t if hasattr(self.game, "t") else None}
+        return res.victim_obs, reward, res.done, False, info
+
+
+class MaskPolicy:
+    """A trained pi_M: probabilities of perturbing (choosing 0) at victim observations."""
+
+    def __init__(self, model: PPO, obs_rms: Any | None, clip_obs: float = 10.0, epsilon: float = 1e-8) -> None:
+        self.model = model
+        self.obs_rms = obs_rms
+        self.clip_obs = clip_obs
+        self.epsilon = epsilon
+
+    def _norm(self, obs: np.ndarray) -> np.ndarray:
+        if self.obs_rms is None:
+            return obs
+        return np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
+                       -self.clip_obs, self.clip_obs).astype(np.float32)
+
+    def prob_perturb(self, obs: np.ndarray) -> np.ndarray:
+        """P(pi_M = 0 | obs) for a batch (or one) of victim observations."""
+        x = np.atleast_2d(np.asarray(obs, dtype=np.float32))
+        with torch.no_grad():
+            t = torch.as_tensor(self._norm(x))
+            probs = self.model.policy.get_distribution(t).distribution.probs[:, 0]
+        return probs.cpu().numpy()
+
+    def save(self, stem: str) -> None:
+        import pickle
+
+        self.model.save(f"{stem}.zip")
+        with open(f"{stem}_obs_rms.pkl", "wb") as f:
+            pickle.dump(self.obs_rms, f)
+
+    @classmethod
+    def load(cls, stem: str) -> MaskPolicy:
+        import pickle
+
+        model = PPO.load(f"{stem}.zip", device="cpu")
+        with open(f"{stem}_obs_rms.pkl", "rb") as f:
+            obs_rms = pickle.load(f)
+        return cls(model, obs_rms)
+
+
+@dataclass
+class MaskTrainResult:
+    """A trained mask policy, its duals and one log row per rollout."""
+
+    policy: MaskPolicy
+    duals: DualState
+    rows: list[dict[str, float]] = field(default_factory=list)
+
+    def final_mean_n(self, last: int = 3) -> float:
+        rows = [r for r in self.rows if r.get("episodes")]
+        return float(np.mean([r["mean_n"] for r in rows[-last:]])) if rows else float("nan")
+
+
+class _DualCallback(BaseCallback):
+    """After each rollout: mean N and victim return of finished episodes, dual ascent, new step cost."""
+
+    def __init__(self, duals: DualState, mean_n0: float, log: Callable[[dict], None] | None) -> None:
+        super().__init__()
+        self.duals = duals
+        self.mean_n = mean_n0
+        self.log = log
+        self.rows: list[dict[str, float]] = []
+        self._ns: list[int] = []
+        self._rets: list[float] = []
+        self._fails = 0
+
+    def _on_training_start(self) -> None:
+        self._set_cost()
+
+    def _set_cost(self) -> None:
+        d = self.duals
+        self.cost = dg_dn(d.nu1, d.nu2, self.mean_n, d.c1, d.c2, d.d1, d.d2)
+        self.training_env.env_method("set_step_cost", self.cost)
+
+    def _on_step(self) -> bool:
+        for info in self.locals["infos"]:
+            if "n_perturbed" in info:
+                self._ns.append(info["n_perturbed"])
+                self._rets.append(info["victim_return"])
+                self._fails += info["outcome"] == Outcome.ATTACKER_WIN.value
+        return True
+
+    def _on_rollout_end(self) -> None:
+        row: dict[str, float] = {"timesteps": int(self.num_timesteps), "episodes": len(self._ns),
+                                 "step_cost": self.cost}
+        if self._ns:
+            self.mean_n = float(np.mean(self._ns))
+            row.update(mean_n=self.mean_n, victim_return=float(np.mean(self._rets)),
+                       victim_failure_rate=self._fails / len(self._ns),
+                       n_per_episode=[int(n) for n in self._ns])
+            self.duals.update(self.mean_n)
+        row.update(nu1=self.duals.nu1, nu2=self.duals.nu2)
+        for k in ("mean_n", "nu1", "nu2", "victim_return", "victim_failure_rate"):
+            if k in row:
+                self.logger.record(f"mask/{k}", row[k])
+        self.rows.append(row)
+        if self.log is not None:
+            self.log(row)
+        self._ns, self._rets, self._fails = [], [], 0
+        self._set_cost()
+
+
+def train_mask(spec: EnvSpec, attacker: SingleAttacker, steps: int, duals: DualState, ppo: PPOConfig,
+               seed: int = 0, include_dense: bool = False, previous: MaskTrainResult | None = None,
+               log: Callable[[dict], None] | None = None, tensorboard: str | None = None,
+               init_perturb_prob: float | None = None) -> MaskTrainResult:
+    """Train (or, given ``previous``, re-optimise) pi_M against ``attacker`` for ``steps`` steps.
+
+    A new mask starts by perturbing each step with probability ``init_perturb_prob``
+    (default: the middle of [C2, C1] over the game's step limit).
+    """
+    torch.set_num_threads(1)
+    game = spec.make_game()
+    expected_len = float(game.max_steps)
+    envs = DummyVecEnv([lambda i=i: MaskEnv(spec, attacker, include_dense, seed=seed * 1000 + i)
+                        for i in range(ppo.n_envs)])
+    if previous is None:
+        venv = VecNormalize(envs, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=ppo.gamma)
+        model = PPO("MlpPolicy", venv, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps,
+                    batch_size=ppo.batch_size, n_epochs=ppo.n_epochs, gamma=ppo.gamma, gae_lambda=ppo.gae_lambda,
+                    clip_range=ppo.clip_range, ent_coef=ppo.ent_coef, policy_kwargs={"net_arch": list(ppo.net_arch)},
+                    seed=seed, device="cpu", verbose=0, tensorboard_log=tensorboard)
+        # Start near the middle of [C2, C1] perturbations per episode instead of perturbing half the steps.
+        p0 = init_perturb_prob if init_perturb_prob is not None else \
+            float(np.clip(0.5 * (duals.c1 + duals.c2) / expected_len, 0.005, 0.5))
+        with torch.no_grad():
+            model.policy.action_net.bias.copy_(torch.tensor([np.log(p0), np.log(1 - p0)]))
+        mean_n0 = p0 * expected_len
+    else:
+        old = previous.policy
+        venv = VecNormalize(envs, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=ppo.gamma)
+        if old.obs_rms is not None:
+            venv.obs_rms = old.obs_rms
+        model = old.model
+        model.set_env(venv)
+        mean_n0 = previous.final_mean_n(1)
+        if not np.isfinite(mean_n0):
+            mean_n0 = 0.5 * (duals.c1 + duals.c2)
+    cb = _DualCallback(duals, mean_n0, log)
+    model.learn(total_timesteps=steps, callback=cb, reset_num_timesteps=previous is None)
+    rows = (previous.rows if previous is not None else []) + cb.rows
+    return MaskTrainResult(MaskPolicy(model, venv.obs_rms), duals, rows)

@@ -1,0 +1,67 @@
+"""Record episodes of an attacker against its victim to a video (MP4) or an animated GIF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from arcs.errors import ArcsError
+from arcs.evaluation.evaluate import AttackerPolicy
+from arcs.train.attacker_env import EnvSpec
+
+
+def record(spec: EnvSpec, policy: AttackerPolicy, path: Path, episodes: int = 1, seed: int = 0,
+           fps: int = 20, max_steps: int | None = None) -> dict[str, Any]:
+    """Play ``episodes`` episodes (seeded ``seed``, ``seed+1``, ...) and write every frame to ``path``.
+
+    The format follows the suffix: ``.mp4`` (needs imageio-ffmpeg) or ``.gif``.
+    Returns the outcomes and the frame count.
+    """
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    if path.suffix.lower() not in (".mp4", ".gif"):
+        raise ArcsError(f"cannot record to {path.name}: use a .mp4 or .gif file name")
+    env = spec.make()
+    frames: list[np.ndarray] = []
+    outcomes = []
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=seed + ep)
+        frame = env.render()
+        if frame is None:
+            raise ArcsError(f"game {spec.game} cannot render frames")
+        frames.append(frame)
+        limit = max_steps or 10**9
+        for _ in range(limit):
+            obs, _, done, _, info = env.step(policy(obs[None])[0])
+            frames.append(env.render())
+            if done:
+                outcomes.append({"episode": ep, "outcome": info["outcome"], "reason": info.get("reason", ""),
+                                 "length": info["episode"]["l"]})
+                break
+    env.close()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        if path.suffix.lower() == ".gif":
+            imageio.mimsave(path, frames, duration=1000 / fps, loop=0)
+        else:
+            imageio.mimsave(path, frames, fps=fps, macro_block_size=1)
+    except (ImportError, ValueError, RuntimeError) as exc:
+        raise ArcsError(f"could not write {path}: {exc} (for MP4 install imageio-ffmpeg, or use .gif)") from None
+    return {"path": str(path), "frames": len(frames), "episodes": outcomes}
+
+
+def victim_as_attacker(spec_str: str, env_spec: EnvSpec, seed: int = 0) -> AttackerPolicy:
+    """Drive the attacker's seat with any victim-type policy (e.g. a zoo agent, for zoo-vs-zoo videos)."""
+    from arcs.victims import load_victim
+
+    game = env_spec.make_game()
+    player = load_victim(spec_str, game, seed=seed)
+    player.reset(seed=seed)
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        return np.stack([player.act(o) for o in obs])
+
+    return act

@@ -1,0 +1,143 @@
+"""Fine-tuning with critical states (Algorithm 1, lines 12-19), as a stable-baselines3 callback.
+
+Each rollout, in order:
+1. R_ft is computed for every step with the models as they were before this
+   rollout (so the deviations are out of sample):
+       a^t   = pi_A(O_a^t), the current attacker's deterministic action
+       O~    = P~(O_o^t, A_o^t, a^t)
+       dO    = ||O~ - O_o^{t+1}||_2,   dA = ||pi~_O(O~) - A_o^{t+1}||_2
+       R_ft  = (-dO + dA) * (1 - pi_M(O_o^{t+1}))
+   where (1 - pi_M) is taken as its expectation under the stochastic mask,
+   P(pi_M = 0 | O_o^{t+1}).  Steps whose A_o^{t+1} does not exist (episode end,
+   rollout end) get R_ft = 0.
+2. R_ft is standardised with a running mean and standard deviation of R_ft
+   (all steps seen so far), clipped to [-clip, clip], multiplied by lambda and
+   added to the rollout's (already normalised) rewards; returns and advantages
+   are recomputed, so PPO's update uses R_total = R + lambda * R_ft.  The mean is
+   removed because dO is typically much larger than dA: an uncentred R_ft is a
+   per-step penalty that would reward ending episodes early, whatever their
+   outcome, rather than the relative preference (small dO, large dA) it encodes.
+3. P~ and pi~_O are fitted on the rollout (L2 losses).
+4. Every K rollouts (attacker updates) the mask pi_M is re-optimised against
+   the current attacker.
+With ``shape=False`` only step 3 runs: the models learn during pre-training.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+
+from arcs.finetune.models import AuxiliaryModels, action_features
+
+
+class RunningScale:
+    """Running mean and standard deviation of a scalar stream (for standardising R_ft)."""
+
+    def __init__(self) -> None:
+        self.n, self.mean, self.m2 = 0, 0.0, 0.0
+
+    def update(self, x: np.ndarray) -> None:
+        for v in np.asarray(x, dtype=np.float64).ravel():
+            self.n += 1
+            d = v - self.mean
+            self.mean += d / self.n
+            self.m2 += d * (v - self.mean)
+
+    @property
+    def std(self) -> float:
+        return float(np.sqrt(self.m2 / self.n)) if self.n > 1 else 1.0
+
+
+class CriticalStateCallback(BaseCallback):
+    """Adds lambda * R_ft to the attacker's rewards and keeps P~, pi~_O and pi_M up to date."""
+
+    def __init__(self, models: AuxiliaryModels, prob_perturb: Callable[[np.ndarray], np.ndarray] | None,
+                 lam: float = 0.3, clip: float = 5.0, refit_every: int = 10,
+                 refit_mask: Callable[[Any], Callable[[np.ndarray], np.ndarray]] | None = None,
+                 shape: bool = True, log: Callable[[dict], None] | None = None) -> None:
+        super().__init__()
+        self.models = models
+        self.prob_perturb = prob_perturb
+        self.lam, self.clip = lam, clip
+        self.refit_every = refit_every
+        self.refit_mask = refit_mask
+        self.shape = shape
+        self.log = log
+        self.scale = RunningScale()
+        self.updates = 0
+        self.rows: list[dict[str, float]] = []
+        self._buf: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def _on_rollout_start(self) -> None:
+        self._buf = []
+
+    def _on_step(self) -> bool:
+        infos, dones = self.locals["infos"], self.locals["dones"]
+        self._buf.append((np.stack([i["victim_obs"] for i in infos]),
+                          np.stack([i["victim_action"] for i in infos]),
+                          np.stack([i["victim_next_obs"] for i in infos]),
+                          np.asarray(dones, dtype=bool)))
+        return True
+
+    def _on_rollout_end(self) -> None:
+        buf = self.model.rollout_buffer
+        steps, n_envs = len(self._buf), buf.n_envs
+        vo = np.stack([b[0] for b in self._buf])  # (T, E, d)
+        va = np.stack([b[1] for b in self._buf])
+        vn = np.stack([b[2] for b in self._buf])
+        done = np.stack([b[3] for b in self._buf])  # (T, E)
+        taken = buf.actions[:steps].reshape(steps * n_envs, *buf.actions.shape[2:])
+        flat = lambda x: x.reshape(steps * n_envs, *x.shape[2:])  # noqa: E731
+        row: dict[str, float] = {"timesteps": int(self.num_timesteps)}
+        if self.shape and self.models.delta_scale is not None and self.prob_perturb is not None:
+            r_ft, parts = self._fine_tune_reward(vo, va, vn, done, buf.observations[:steps])
+            self.scale.update(r_ft[parts["valid"]])
+            shaped = np.clip((r_ft - self.scale.mean) / (self.scale.std + 1e-8), -self.clip, self.clip)
+            shaped = shaped * parts["valid"]
+            buf.rewards[:steps] += self.lam * shaped.astype(np.float32)
+            buf.compute_returns_and_advantage(last_values=self.locals["values"], dones=self.locals["dones"])
+            row.update(r_ft_mean=float(r_ft[parts["valid"]].mean()), r_ft_scaled_mean=float(shaped.mean()),
+                       delta_obs=parts["delta_obs"], delta_act=parts["delta_act"],
+                       mask_perturb_prob=parts["mask_prob"])
+        stats = self.models.fit(flat(vo), flat(va), taken, flat(vn))
+        row.update(transition_loss=stats.transition_loss, transition_baseline=stats.transition_baseline,
+                   policy_loss=stats.policy_loss, policy_baseline=stats.policy_baseline)
+        self.updates += 1
+        if self.shape and self.refit_mask is not None and self.updates % self.refit_every == 0:
+            self.prob_perturb = self.refit_mask(self.model)
+            row["mask_refit"] = 1.0
+        for k, v in row.items():
+            if k != "timesteps":
+                self.logger.record(f"finetune/{k}", v)
+        self.rows.append(row)
+        if self.log is not None:
+            self.log(row)
+
+    def _fine_tune_reward(self, vo: np.ndarray, va: np.ndarray, vn: np.ndarray, done: np.ndarray,
+                          attacker_obs: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+        steps, n_envs = done.shape
+        policy = self.model.policy
+        with torch.no_grad():
+            obs_t = torch.as_tensor(attacker_obs.reshape(steps * n_envs, -1), dtype=torch.float32)
+            mean_action = policy._predict(obs_t, deterministic=True).cpu().numpy()
+        flat = lambda x: x.reshape(steps * n_envs, *x.shape[2:])  # noqa: E731
+        pred_next = self.models.predict_next_obs(flat(vo), flat(va), mean_action)
+        d_obs = np.linalg.norm(pred_next - flat(vn), axis=1).reshape(steps, n_envs)
+        pred_act = self.models.predict_victim_action(pred_next)
+        # A_o^{t+1}: the victim's action one step later in the same episode.
+        next_act = np.zeros_like(va)
+        next_act[:-1] = va[1:]
+        valid = np.zeros((steps, n_envs), dtype=bool)
+        valid[:-1] = ~done[:-1]
+        target = action_features(self.models.victim_space, flat(next_act))
+        d_act = np.linalg.norm(pred_act - target, axis=1).reshape(steps, n_envs)
+        mask_prob = np.asarray(self.prob_perturb(flat(vn))).reshape(steps, n_envs)
+        r_ft = (-d_obs + d_act) * mask_prob * valid
+        return r_ft, {"valid": valid, "delta_obs": float(d_obs[valid].mean()) if valid.any() else 0.0,
+                      "delta_act": float(d_act[valid].mean()) if valid.any() else 0.0,
+                      "mask_prob": float(mask_prob.mean())}

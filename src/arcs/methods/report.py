@@ -1,0 +1,100 @@
+"""The run report: Markdown tables and PNG plots written into a run folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from arcs.runs.folder import RunFolder
+
+
+def _fmt(iv: dict[str, float]) -> str:
+    return f"{iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]"
+
+
+def plot_learning_curves(folder: RunFolder, phases: list[tuple[str, Path, int]], path: Path) -> None:
+    """Training win rate per rollout of each phase (offset so continuations follow pre-training)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for name, phase_dir, offset in phases:
+        rows = [r for r in RunFolder(phase_dir).metrics() if "win_rate" in r]
+        if rows:
+            ax.plot([offset + r["timesteps"] for r in rows], [r["win_rate"] for r in rows], label=name)
+    ax.set_xlabel("attacker training steps")
+    ax.set_ylabel("training success rate (per rollout)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_mask(rows: list[dict[str, Any]], path: Path, c1: float, c2: float) -> None:
+    """Perturbed steps per episode N and the dual variables during mask training."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in rows if "mean_n" in r]
+    if not rows:
+        return
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.5))
+    x = list(range(1, len(rows) + 1))
+    a.plot(x, [r["mean_n"] for r in rows], label="mean N")
+    a.axhline(c1, color="r", ls="--", label="C1")
+    a.axhline(c2, color="g", ls="--", label="C2")
+    a.set_xlabel("mask update")
+    a.set_ylabel("perturbed steps per episode")
+    a.legend()
+    b.plot(x, [r["nu1"] for r in rows], label="nu1")
+    b.plot(x, [r["nu2"] for r in rows], label="nu2")
+    b.set_xlabel("mask update")
+    b.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path:
+    """``report.md`` with success rates, CS vs plain, the mask and the perturbation validation."""
+    plot_learning_curves(folder, [(f"{label} pre-training", folder.path / "pre", 0),
+                                  (f"{label} plain continuation", folder.path / "plain", summary["pretrain_steps"]),
+                                  (f"{label}CS fine-tuning", folder.path / "cs", summary["pretrain_steps"])],
+                         folder.path / "learning_curves.png")
+    plot_mask(RunFolder(folder.path / "mask").metrics(), folder.path / "mask_training.png",
+              summary["mask"]["c1"], summary["mask"]["c2"])
+    lines = [f"# arcs report: {summary['method']} on {folder.config()['game']}", "",
+             f"Victim: `{summary['victim']}`. Reward: `{summary['reward']}`. Pre-training "
+             f"{summary['pretrain_steps']} steps, then {summary['finetune_steps']} more steps plain or with "
+             f"critical-state fine-tuning. Evaluation: {summary['episodes']} episodes per attacker, same seeds; "
+             "95% Wilson intervals.", "",
+             "| attacker | success rate [95% CI] | victim wins | ties | attacker crashes |",
+             "|---|---|---|---|---|"]
+    for name, r in summary["results"].items():
+        lines.append(f"| {name} | {_fmt(r['success_rate'])} | {r['victim_wins']} | {r['ties']} | "
+                     f"{r['attacker_crashes']} |")
+    lines += ["", f"CS minus plain (same total steps): {summary['cs_minus_plain']:+.3f}", "",
+              "![learning curves](learning_curves.png)", ""]
+    m = summary["mask"]
+    lines += ["## Critical states", "",
+              f"Mask bounds C2 = {m['c2']}, C1 = {m['c1']} perturbed steps per episode, d1 = {m['d1']}, "
+              f"d2 = {m['d2']}. Final mean N = {m['final_mean_n']}, nu1 = {m['nu1']:.3f}, nu2 = {m['nu2']:.3f}.",
+              "", "![mask training](mask_training.png)", "",
+              "Perturbation validation (victim failure rate against the final attacker):", "",
+              "| perturbation | victim failure rate [95% CI] | mean perturbed steps |", "|---|---|---|"]
+    pv = summary["perturbation_validation"]
+    for k in ("none", "random", "critical"):
+        lines.append(f"| {k} | {_fmt(pv[k]['victim_failure_rate'])} | {pv[k]['mean_perturbed_steps']:.1f} |")
+    lines += ["", f"Critical beats random with non-overlapping intervals: {pv['critical_beats_random']}."]
+    if "selected_reward" in summary:
+        lines += ["", "## Selected reward", "", f"`{summary['selected_reward']}`", "", "```python",
+                  Path(summary["selected_reward"]).read_text().rstrip(), "```"]
+    path = folder.path / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
