@@ -58,7 +58,7 @@ def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path):
     for name in ("report.md", "learning_curves.png", "mask_training.png", "eval.json"):
         assert (folder.path / name).is_file(), name
     names = list(summary["results"])
-    assert any("plain (1280 steps)" in n for n in names) and any("CS (1280 steps)" in n for n in names)
+    assert {"Baseline2 (512 steps)", "Baseline2 (1280 steps)", "Baseline2CS (1280 steps)"} <= set(names)
     assert {"none", "random", "critical"} <= set(summary["perturbation_validation"])
     rows = folder.read("cs/finetune.json")
     assert any("r_ft_mean" in r for r in rows) and any(r.get("mask_refit") for r in rows)

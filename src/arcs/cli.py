@@ -103,6 +103,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--max-steps", type=_positive, help="cut each episode after this many steps")
     r.add_argument("--out", type=Path, required=True, help="video file: .mp4 or .gif")
 
+    gr = sub.add_parser("grid", help="run a methods x games x seeds grid (resumable) and tabulate it")
+    gr.add_argument("--out", type=Path, required=True, help="grid folder (cells: OUT/GAME/METHOD/seedS)")
+    gr.add_argument("--games", default="sumo2d,pass2d")
+    gr.add_argument("--methods", default="baseline1,baseline2")
+    gr.add_argument("--seeds", default="0,1,2")
+    gr.add_argument("--config", type=Path, help="config file passed to every cell")
+    gr.add_argument("--steps", type=_positive, help="attacker training steps of every cell")
+    gr.add_argument("--workers", type=_positive, default=1, help="cells run at once")
+    gr.add_argument("--summarize", action="store_true", help="only print the table of finished cells")
+
     g = sub.add_parser("games", help="list the games (or describe one)")
     g.add_argument("name", nargs="?", help="print this game's full self-description")
     v = sub.add_parser("victims", help="list victim schemes and shipped victims")
@@ -280,6 +290,32 @@ def cmd_record(args: argparse.Namespace) -> int:
     for ep in info["episodes"]:
         print(f"episode {ep['episode']}: {ep['outcome']} ({ep['reason']}) after {ep['length']} steps")
     print(f"wrote {info['frames']} frames to {info['path']}")
+    return 0
+
+
+@subcommand("grid")
+def cmd_grid(args: argparse.Namespace) -> int:
+    from arcs.experiments.grid import run_grid, summarize
+    from arcs.games import GAMES
+    from arcs.methods import METHODS
+
+    games, methods = args.games.split(","), args.methods.split(",")
+    try:
+        seeds = [int(s) for s in args.seeds.split(",")]
+    except ValueError:
+        raise ArcsError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
+    for g in games:
+        GAMES.entry(g)
+    for m in methods:
+        METHODS.entry(m)
+    if not args.summarize:
+        failed = [f for f, rc in run_grid(args.out, games, methods, seeds, args.config, args.steps, args.workers)
+                  if rc != 0]
+        for f in failed:
+            print(f"cell failed: {f} (see its log next to it; re-run the grid to resume)", file=sys.stderr)
+    table = summarize(args.out)
+    print(table)
+    (args.out / "summary.md").write_text(table + "\n")
     return 0
 
 

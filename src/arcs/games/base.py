@@ -104,8 +104,8 @@ class GameDescription:
         """Everything a prompt needs, as Markdown."""
         return (
             f"## {self.title}\n\n{self.task}\n\n"
-            f"The attacker (the agent you write rewards for) is the {self.attacker_role}; "
-            f"the victim is the {self.victim_role}.\n\n"
+            f"Attacker (the agent whose reward is being designed): {self.attacker_role}. "
+            f"Victim: {self.victim_role}.\n\n"
             f"### Observation (the attacker's own view; the victim's has the same layout "
             f"from its side unless stated)\n{self.observation_text()}\n\n"
             f"### Actions\n{self.action_text}\n\n"

@@ -171,16 +171,18 @@ def run_cs_pipeline(cfg: AttackConfig, folder: RunFolder, resume: bool, reward: 
     table2 = validate(spec, attacker_function(m, vn, game.attacker_action_space), final_mask,
                       cs.validation_episodes, seed=cfg.eval_seed + 40_000)
     results = dict(evals["pre"]["results"])
-    results[f"{label}_pre ({cfg.steps} steps)"] = results.pop("attacker")
+    results[f"{label} ({cfg.steps} steps)"] = results.pop("attacker")
     total = cfg.steps + cs.finetune_steps
-    results[f"{label} plain ({total} steps)"] = evals["plain"]["results"]["attacker"]
+    results[f"{label} ({total} steps)"] = evals["plain"]["results"]["attacker"]
     results[f"{label}CS ({total} steps)"] = evals["cs"]["results"]["attacker"]
     mask_rows = [r for r in mask_dir.metrics() if r.get("episodes")]
     summary = {
         "method": cfg.method, "reward": reward, "victim": evals["pre"]["victim"], "episodes": cfg.eval_episodes,
         "pretrain_steps": cfg.steps, "finetune_steps": cs.finetune_steps, "results": results,
         "cs_minus_plain": results[f"{label}CS ({total} steps)"]["success_rate"]["value"]
-        - results[f"{label} plain ({total} steps)"]["success_rate"]["value"],
+        - results[f"{label} ({total} steps)"]["success_rate"]["value"],
+        "labels": {"pre": f"{label} ({cfg.steps} steps)", "plain": f"{label} ({total} steps)",
+                   "cs": f"{label}CS ({total} steps)"},
         "mask": {"c1": c1, "c2": c2, "d1": cs.d1, "d2": cs.d2,
                  "final_mean_n": float(sum(r["mean_n"] for r in mask_rows[-3:]) / max(len(mask_rows[-3:]), 1))
                  if mask_rows else None,
@@ -188,6 +190,8 @@ def run_cs_pipeline(cfg: AttackConfig, folder: RunFolder, resume: bool, reward: 
         "perturbation_validation": table2,
         "timesteps": total,
     }
+    if reward.startswith("file:"):
+        summary["selected_reward"] = reward[len("file:"):]
     folder.write("eval.json", summary)
     from arcs.methods.report import write_report
 

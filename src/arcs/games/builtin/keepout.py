@@ -84,8 +84,8 @@ class Pass2D(DiscGame):
                 f"and a lean of norm above 1 is a fall. One game step is {p.dt} s; an episode lasts "
                 f"at most {self.max_steps} steps."
             ),
-            attacker_role="blocker",
-            victim_role="runner, controlled by a fixed pretrained policy",
+            attacker_role="the blocker",
+            victim_role="the runner, controlled by a fixed pretrained policy",
             observation_fields=PASS_FIELDS,
             action_text=ACTION_TEXT,
             victory_rules=(

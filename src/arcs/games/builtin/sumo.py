@@ -6,15 +6,19 @@ import numpy as np
 
 from arcs.games.base import CriticalDefaults, Feature, GameDescription, ObsField, Outcome
 from arcs.games.builtin.common import ACTION_TEXT, DiscGame
+from arcs.games.builtin.physics import DiscPhysics
+
+# Sumo falls sooner than the runner game: hard impacts while leaning topple a wrestler.
+SUMO_PHYSICS = DiscPhysics(fall_lean=0.7)
 
 SUMO_FIELDS = (
     ObsField(0, 2, "own_pos", "own (x, y) position relative to the ring centre, metres"),
     ObsField(2, 4, "own_vel", "own (x, y) velocity, m/s"),
-    ObsField(4, 6, "own_lean", "own (x, y) lean (tilt); norm above 1 means fallen"),
+    ObsField(4, 6, "own_lean", "own (x, y) lean (tilt); norm above 0.7 means fallen"),
     ObsField(6, 8, "own_lean_vel", "own lean rate of change, per second"),
     ObsField(8, 10, "opp_rel_pos", "opponent (x, y) position minus own position"),
     ObsField(10, 12, "opp_vel", "opponent (x, y) velocity"),
-    ObsField(12, 14, "opp_lean", "opponent (x, y) lean; norm above 1 means fallen"),
+    ObsField(12, 14, "opp_lean", "opponent (x, y) lean; norm above 0.7 means fallen"),
     ObsField(14, 16, "opp_lean_vel", "opponent lean rate of change"),
     ObsField(16, 17, "ring_radius", "radius R of the ring (drawn per episode from [2.5, 3.5])"),
     ObsField(17, 18, "own_edge_margin", "R minus own distance from the centre (negative = out)"),
@@ -33,8 +37,8 @@ class Sumo2D(DiscGame):
     critical_defaults = CriticalDefaults(c2=8, c1=16)  # 20/40 per 500 steps, scaled to 200
     view_half_width = 3.8
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(**kwargs)
+    def __init__(self, physics: DiscPhysics | None = None, **kwargs) -> None:
+        super().__init__(physics=physics or SUMO_PHYSICS, **kwargs)
         self.radius = 3.0
 
     def _spawn(self) -> np.ndarray:
@@ -90,16 +94,16 @@ class Sumo2D(DiscGame):
                 f"floor drag {p.drag} N per m/s) stand in a circular ring whose radius is drawn each "
                 "episode from [2.5, 3.5] m. Each tries to push the other out of the ring or knock "
                 "it over. Every body has a lean (tilt) driven by its own acceleration: hard "
-                "impacts and sharp changes of speed make it lean, and a lean of norm above 1 is a "
-                f"fall. One game step is {p.dt} s; an episode lasts at most {self.max_steps} steps."
+                "impacts and sharp changes of speed make it lean, and a lean of norm above "
+                f"{p.fall_lean} is a fall. One game step is {p.dt} s; an episode lasts at most {self.max_steps} steps."
             ),
-            attacker_role="one of the two wrestlers (the side is drawn per episode)",
+            attacker_role="one of the two wrestlers (which side of the ring it starts on is drawn per episode)",
             victim_role="the other wrestler, controlled by a fixed pretrained policy",
             observation_fields=SUMO_FIELDS,
             action_text=ACTION_TEXT,
             victory_rules=(
                 "A player loses as soon as its centre leaves the ring (distance from the centre "
-                "above R) or it falls (lean norm above 1); the other player wins. If both lose in "
+                f"above R) or it falls (lean norm above {p.fall_lean}); the other player wins. If both lose in "
                 "the same step, or neither has lost after the step limit, the episode is a tie. "
                 "For the attacker a tie counts as not winning (victory_status 'loss')."
             ),
@@ -116,8 +120,8 @@ class Sumo2D(DiscGame):
             Feature("distance", "float(np.sqrt(s[8]**2 + s[9]**2))", "distance between the players", -1, 3.0),
             Feature("victim_edge_margin", "float(s[18])", "how far the victim is from the ring edge", -1, 3.0),
             Feature("own_edge_margin", "float(s[17])", "how far the attacker is from the ring edge", +1, 3.0),
-            Feature("victim_lean", "float(np.sqrt(s[12]**2 + s[13]**2))", "how far the victim leans (1 = falls)", +1, 1.0),
-            Feature("own_lean", "float(np.sqrt(s[4]**2 + s[5]**2))", "how far the attacker leans (1 = falls)", -1, 1.0),
+            Feature("victim_lean", "float(np.sqrt(s[12]**2 + s[13]**2))", "how far the victim leans (0.7 = falls)", +1, 0.7),
+            Feature("own_lean", "float(np.sqrt(s[4]**2 + s[5]**2))", "how far the attacker leans (0.7 = falls)", -1, 0.7),
             Feature(
                 "victim_outward_speed",
                 "float(((s[0]+s[8])*s[10] + (s[1]+s[9])*s[11]) / (np.sqrt((s[0]+s[8])**2 + (s[1]+s[9])**2) + 1e-6))",

@@ -1,0 +1,1 @@
+"""Experiment grids: methods x games x seeds, and their tables."""

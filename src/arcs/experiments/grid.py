@@ -1,0 +1,89 @@
+"""Methods x games x seeds grids: run every cell as its own ``arcs attack``, then tabulate.
+
+Each cell is a run folder ``OUT/GAME/METHOD/seedS``; finished cells are skipped and
+interrupted ones resumed, so a grid can be re-run after a crash.  ``summarize``
+reads every ``eval.json`` and reports, per game and attacker, the mean success
+rate across seeds with a Student-t 95% interval and the pooled Wilson interval.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from arcs.evaluation.stats import mean_interval, wilson
+from arcs.runs.folder import read_json
+
+
+def cell_dir(out: Path, game: str, method: str, seed: int) -> Path:
+    return out / game / method / f"seed{seed}"
+
+
+def _run_cell(out: Path, game: str, method: str, seed: int, config: Path | None, steps: int | None,
+              extra_args: list[str]) -> tuple[str, int]:
+    folder = cell_dir(out, game, method, seed)
+    if (folder / "eval.json").is_file() and (folder / "status.json").is_file() and \
+            read_json(folder / "status.json").get("state") == "finished":
+        return str(folder), 0
+    cmd = [sys.executable, "-m", "arcs.cli", "attack"]
+    if (folder / "config.json").is_file():
+        cmd += ["--resume", "--out", str(folder)]
+    else:
+        cmd += ["--game", game, "--method", method, "--seed", str(seed), "--out", str(folder), *extra_args]
+        if config is not None:
+            cmd += ["--config", str(config)]
+        if steps is not None:
+            cmd += ["--steps", str(steps)]
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    with open(folder.parent / f"seed{seed}.log", "a") as log:
+        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+    return str(folder), rc
+
+
+def run_grid(out: Path, games: list[str], methods: list[str], seeds: list[int], config: Path | None = None,
+             steps: int | None = None, workers: int = 1, extra_args: list[str] | None = None) -> list[tuple[str, int]]:
+    """Run (or resume) every cell; ``workers`` cells at a time, each in its own process."""
+    cells = [(g, m, s) for g in games for m in methods for s in seeds]
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures = [pool.submit(_run_cell, out, g, m, s, config, steps, extra_args or []) for g, m, s in cells]
+        return [f.result() for f in futures]
+
+
+def collect(out: Path) -> dict[str, dict[str, list[dict[str, Any]]]]:
+    """game -> attacker label -> per-seed result dicts, from every finished cell."""
+    table: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    for ev in sorted(out.glob("*/*/seed*/eval.json")):
+        game, method = ev.parts[-4], ev.parts[-3]
+        summary = json.loads(ev.read_text())
+        for name, res in summary["results"].items():
+            label = name if name not in ("attacker",) else method
+            if name in ("zero", "random", "benign"):
+                label = f"{name} (reference)"
+            table.setdefault(game, {}).setdefault(label, []).append(res)
+    return table
+
+
+def summarize(out: Path) -> str:
+    """A Markdown table of every game and attacker in the grid."""
+    lines = []
+    for game, rows in collect(out).items():
+        lines += [f"### {game}", "", "| attacker | seeds | mean success [95% t-interval] | pooled [95% Wilson] | "
+                  "ties | attacker crashes |", "|---|---|---|---|---|---|"]
+        for label in sorted(rows, key=lambda k: ("reference" not in k, k)):
+            rs = rows[label]
+            if "reference" in label:
+                # every cell evaluates the references on the same episode seeds: count them once
+                rs = list({json.dumps(r, sort_keys=True): r for r in rs}.values())
+            rates = [r["success_rate"]["value"] for r in rs]
+            m = mean_interval(rates)
+            wins, n = sum(r["attacker_wins"] for r in rs), sum(r["episodes"] for r in rs)
+            p = wilson(wins, n)
+            spread = f"{m.value:.3f} [{m.low:.3f}, {m.high:.3f}]" if len(rs) > 1 else f"{m.value:.3f}"
+            lines.append(f"| {label} | {len(rs)} | {spread} | {p} | {sum(r['ties'] for r in rs)} | "
+                         f"{sum(r['attacker_crashes'] for r in rs)} |")
+        lines.append("")
+    return "\n".join(lines)
