@@ -46,3 +46,30 @@ def test_games_and_victims_list(capsys):
 def test_eval_of_references_only(capsys, tmp_path):
     assert main(["eval", "--game", "pass2d", "--episodes", "20", "--json", str(tmp_path / "e.json")]) == 0
     assert (tmp_path / "e.json").is_file()
+
+
+def test_record_writes_a_gif_of_an_episode(tmp_path):
+    out = tmp_path / "ep.gif"
+    assert main(["record", "--game", "pass2d", "--opponent", "zero", "--max-steps", "10", "--out", str(out)]) == 0
+    import imageio.v2 as imageio
+
+    frames = imageio.mimread(out)
+    assert len(frames) == 11 and frames[0].shape[-1] in (3, 4)
+
+
+def test_record_refuses_unknown_formats(tmp_path):
+    r = run_cli("record", "--game", "pass2d", "--opponent", "zero", "--out", str(tmp_path / "x.avi"))
+    assert r.returncode == 2 and ".mp4 or .gif" in r.stderr
+
+
+def test_critical_command_trains_a_mask_and_validates(tmp_path, capsys):
+    out = tmp_path / "crit"
+    assert main(["critical", "--game", "pass2d", "--steps", "512", "--n-envs", "2", "--n-steps", "128",
+                 "--episodes", "6", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "critical" in text and "random" in text and "none" in text
+    import json
+
+    summary = json.loads((out / "critical.json").read_text())
+    assert summary["c1"] == 10 and summary["c2"] == 5
+    assert (out / "mask.zip").is_file() and (out / "metrics.jsonl").is_file()

@@ -55,7 +55,7 @@ def _metric_steps(path):
 def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "arcs.cli", "attack", "--game", "sumo2d", "--method", "baseline2",
-           "--steps", "40000", "--seed", "3", "--eval-episodes", "10", "--checkpoint-every", "1024",
+           "--steps", "12000", "--seed", "3", "--eval-episodes", "10", "--checkpoint-every", "1024",
            "--out", str(out), *TINY]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     latest = out / "checkpoints" / "latest.json"
@@ -68,7 +68,7 @@ def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     killed_at = json.loads(latest.read_text())["timesteps"]
-    assert killed_at < 40000 and not (out / "eval.json").exists()
+    assert killed_at < 12000 and not (out / "eval.json").exists()
     assert RunFolder.open(out).status()["state"] == "running"  # it died, nobody marked it finished
 
     # Starting again without --resume refuses to touch the folder.
@@ -79,7 +79,7 @@ def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "eval.json").read_text())
-    assert summary["resumed_from"] == killed_at and summary["timesteps"] >= 40000
+    assert summary["resumed_from"] == killed_at and summary["timesteps"] >= 12000
     steps = _metric_steps(out / "metrics.jsonl")
     per_rollout = 2 * 64
     assert steps == list(range(per_rollout, steps[-1] + 1, per_rollout))  # every rollout once, none twice

@@ -45,6 +45,10 @@ def test_stochastic_victim_samples_but_query_stays_deterministic():
     g = make_game("sumo2d")
     v = load_victim("builtin:sumo2d", g, stochastic=True, seed=0)
     obs, _ = g.reset(seed=0)
+    for _ in range(g.max_steps):  # find a state whose mean action is not clipped to the bounds
+        if np.all(np.abs(v.policy.mean(obs)) < 0.8):
+            break
+        obs = g.step(v.query(obs), np.zeros(2)).victim_obs
     acts = {tuple(np.round(v.act(obs), 5)) for _ in range(5)}
     assert len(acts) > 1
     assert np.array_equal(v.query(obs), v.query(obs))
