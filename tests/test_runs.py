@@ -90,3 +90,30 @@ def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
     rerun = subprocess.run([sys.executable, "-m", "arcs.cli", "attack", "--resume", "--out", str(out)],
                            capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0 and _metric_steps(out / "metrics.jsonl") == steps
+
+
+def test_a_crash_mid_run_is_reported_and_resumable(tmp_path, tiny_ppo, monkeypatch):
+    from arcs.errors import ArcsError
+    from arcs.rewards import baselines
+
+    calls = {"n": 0}
+    original = baselines.GuoReward.compute
+
+    def flaky(self, *args):
+        calls["n"] += 1
+        if calls["n"] == 700:
+            raise RuntimeError("simulated crash")
+        return original(self, *args)
+
+    monkeypatch.setattr(baselines.GuoReward, "compute", flaky)
+    cfg = AttackConfig(game="pass2d", method="baseline2", steps=1024, seed=0, eval_episodes=4,
+                       checkpoint_every=256, ppo=tiny_ppo)
+    with pytest.raises(ArcsError, match="--resume"):
+        run_attack(cfg, tmp_path / "run")
+    folder = RunFolder.open(tmp_path / "run")
+    assert folder.status()["state"] == "failed" and (folder.path / "error.txt").is_file()
+    saved = json.loads((folder.checkpoints / "latest.json").read_text())["timesteps"]
+    assert saved >= 256
+    monkeypatch.setattr(baselines.GuoReward, "compute", original)
+    _, summary = run_attack(cfg, tmp_path / "run", resume=True)
+    assert summary["resumed_from"] == saved and summary["timesteps"] >= 1024

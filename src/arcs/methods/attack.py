@@ -59,6 +59,8 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False) -> tup
     except Exception as exc:
         (folder.path / "error.txt").write_text(traceback.format_exc())
         folder.set_status("failed", error=f"{type(exc).__name__}: {exc}")
-        raise
+        raise ArcsError(f"run failed with {type(exc).__name__}: {exc}. Finished checkpoints are kept; the "
+                        f"traceback is in {folder.path / 'error.txt'}; fix the cause, then continue with "
+                        f"arcs attack --resume --out {folder.path}") from exc
     folder.set_status("finished")
     return folder, summary
