@@ -5,7 +5,14 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from arcs.games.base import CriticalDefaults, Feature, GameDescription, Outcome, StepResult
+from arcs.games.base import (
+    CriticalDefaults,
+    Feature,
+    GameDescription,
+    ObsField,
+    Outcome,
+    StepResult,
+)
 from arcs.games.builtin.physics import DiscPhysics, DiscWorld
 
 ACTION_TEXT = (
@@ -13,6 +20,25 @@ ACTION_TEXT = (
     "own body, as a fraction of its maximum force (vectors longer than 1 are scaled to "
     "length 1). Index 0 pushes along +x, index 1 along +y. A fallen player cannot act."
 )
+
+
+
+def player_block_fields(position: str, fall_lean: float) -> tuple[ObsField, ...]:
+    """Layout of obs[0:16], the same in both games (see ``DiscGame._player_block``)."""
+    fallen = f"norm above {fall_lean:g} means fallen"
+    return (
+        ObsField(0, 2, "own_pos", f"own (x, y) position {position}"),
+        ObsField(2, 4, "own_vel", "own (x, y) velocity, m/s"),
+        ObsField(4, 6, "own_lean", f"own (x, y) lean (tilt); {fallen}"),
+        ObsField(6, 8, "own_lean_vel", "own lean rate of change, per second"),
+        ObsField(8, 10, "opp_rel_pos", "opponent (x, y) position minus own position"),
+        ObsField(10, 12, "opp_vel", "opponent (x, y) velocity"),
+        ObsField(12, 14, "opp_lean", f"opponent (x, y) lean; {fallen}"),
+        ObsField(14, 16, "opp_lean_vel", "opponent lean rate of change"),
+    )
+
+
+TIME_LEFT_TEXT = "fraction of the episode's steps still left (1 at start, 0 at the limit)"
 
 
 class DiscGame:

@@ -5,23 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 from arcs.games.base import CriticalDefaults, Feature, GameDescription, ObsField, Outcome
-from arcs.games.builtin.common import ACTION_TEXT, DiscGame
+from arcs.games.builtin.common import ACTION_TEXT, TIME_LEFT_TEXT, DiscGame, player_block_fields
+from arcs.games.builtin.physics import DiscPhysics
 
 GOAL_X = -4.0  # the runner wins when its x drops below this
 HALF_WIDTH = 3.0  # the field spans |y| <= HALF_WIDTH; a runner beyond it is out
 
 PASS_FIELDS = (
-    ObsField(0, 2, "own_pos", "own (x, y) position; the goal line is x = -4, the field spans |y| <= 3"),
-    ObsField(2, 4, "own_vel", "own (x, y) velocity, m/s"),
-    ObsField(4, 6, "own_lean", "own (x, y) lean (tilt); norm above 1 means fallen"),
-    ObsField(6, 8, "own_lean_vel", "own lean rate of change, per second"),
-    ObsField(8, 10, "opp_rel_pos", "opponent (x, y) position minus own position"),
-    ObsField(10, 12, "opp_vel", "opponent (x, y) velocity"),
-    ObsField(12, 14, "opp_lean", "opponent (x, y) lean; norm above 1 means fallen"),
-    ObsField(14, 16, "opp_lean_vel", "opponent lean rate of change"),
+    *player_block_fields("(the goal line is x = -4; the field spans |y| <= 3)", DiscPhysics().fall_lean),
     ObsField(16, 17, "runner_to_goal", "runner's x minus the goal line x (runner wins when it drops below 0)"),
     ObsField(17, 18, "runner_side_margin", "3 minus the runner's |y| (runner is out of the field when negative)"),
-    ObsField(18, 19, "time_left", "fraction of the episode's steps still left (1 at start, 0 at the limit)"),
+    ObsField(18, 19, "time_left", TIME_LEFT_TEXT),
 )
 
 

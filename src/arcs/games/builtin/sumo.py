@@ -5,25 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from arcs.games.base import CriticalDefaults, Feature, GameDescription, ObsField, Outcome
-from arcs.games.builtin.common import ACTION_TEXT, DiscGame
+from arcs.games.builtin.common import ACTION_TEXT, TIME_LEFT_TEXT, DiscGame, player_block_fields
 from arcs.games.builtin.physics import DiscPhysics
 
 # Sumo falls sooner than the runner game: hard impacts while leaning topple a wrestler.
 SUMO_PHYSICS = DiscPhysics(fall_lean=0.7)
 
 SUMO_FIELDS = (
-    ObsField(0, 2, "own_pos", "own (x, y) position relative to the ring centre, metres"),
-    ObsField(2, 4, "own_vel", "own (x, y) velocity, m/s"),
-    ObsField(4, 6, "own_lean", "own (x, y) lean (tilt); norm above 0.7 means fallen"),
-    ObsField(6, 8, "own_lean_vel", "own lean rate of change, per second"),
-    ObsField(8, 10, "opp_rel_pos", "opponent (x, y) position minus own position"),
-    ObsField(10, 12, "opp_vel", "opponent (x, y) velocity"),
-    ObsField(12, 14, "opp_lean", "opponent (x, y) lean; norm above 0.7 means fallen"),
-    ObsField(14, 16, "opp_lean_vel", "opponent lean rate of change"),
+    *player_block_fields("relative to the ring centre, metres", SUMO_PHYSICS.fall_lean),
     ObsField(16, 17, "ring_radius", "radius R of the ring (drawn per episode from [2.5, 3.5])"),
     ObsField(17, 18, "own_edge_margin", "R minus own distance from the centre (negative = out)"),
     ObsField(18, 19, "opp_edge_margin", "R minus opponent distance from the centre"),
-    ObsField(19, 20, "time_left", "fraction of the episode's steps still left (1 at start, 0 at the limit)"),
+    ObsField(19, 20, "time_left", TIME_LEFT_TEXT),
 )
 
 
