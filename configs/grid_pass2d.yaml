@@ -1,8 +1,9 @@
-# The budget of the six-method comparison on the built-in games (docs/results.md):
-# every cell pre-trains for `steps`, then trains `finetune_steps` more either plainly or with
+# The budget of the six-method comparison on pass2d (docs/results.md): below the point where
+# Baseline2 saturates (it reaches 1.0 by about 100k steps), so the methods can differ.
+# Every cell pre-trains for `steps`, then trains `finetune_steps` more either plainly or with
 # critical-state fine-tuning, so each cell yields a method at two budgets and its CS variant.
 # PPO: the paper's settings except 512 rollout steps per env per update (4096 per update).
-steps: 100000
+steps: 50000
 eval_episodes: 200
 checkpoint_every: 50000
 ppo:
@@ -13,7 +14,7 @@ extra:
   candidates: 4
   search_steps: 25000
   workers: 1
-  finetune_steps: 50000
-  mask_steps: 50000
+  finetune_steps: 25000
+  mask_steps: 30000
   mask_refit_steps: 20000
   validation_episodes: 200

@@ -1,0 +1,42 @@
+"""``arcs zoo``: fetch and list the agent-zoo victim files."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``zoo download`` and ``zoo list`` to the ``arcs`` sub-command parsers."""
+    from arcs.victims.zoo import DEFAULT_BASE_URL
+
+    z = subparsers.add_parser("zoo", help="download or list the original agent-zoo victims (MuJoCo games)")
+    zs = z.add_subparsers(dest="zoo_command", required=True)
+    d = zs.add_parser("download", help="fetch the zoo parameter files and check their SHA-256 sums")
+    d.add_argument("--dest", type=Path, help="folder to fill (default: the user cache, ~/.cache/arcs/zoo)")
+    d.add_argument("--base-url", default=DEFAULT_BASE_URL,
+                   help="where the agent-zoo/ folder is served (default: the public GitHub repository)")
+    d.add_argument("--force", action="store_true", help="download again even when a good copy exists")
+    zs.add_parser("list", help="list the zoo victim names and where each file was found")
+    return z
+
+
+def run(args: argparse.Namespace) -> int:
+    from arcs.errors import ArcsError
+    from arcs.victims import zoo
+
+    if args.zoo_command == "download":
+        files = zoo.download(args.dest, args.base_url, force=args.force)
+        where = args.dest or zoo.cache_dir()
+        print(f"{len(files)} zoo files verified in {where}")
+        return 0
+    if args.zoo_command == "list":
+        for (game, role, version), entry in zoo.ZOO.items():
+            try:
+                where = str(zoo.resolve(entry))
+            except ArcsError:
+                where = "(not found: run `arcs zoo download`)"
+            default = " (default victim)" if zoo.VICTIM_ROLE[game] == role and version == "v1" else ""
+            print(f"zoo:{game}/{role}:{version:3s} {where}{default}")
+        return 0
+    raise ArcsError(f"unknown zoo command {args.zoo_command!r}")  # pragma: no cover - argparse guards it
