@@ -126,7 +126,7 @@ def across_seeds(results: list[EvalResult]) -> dict[str, Any]:
     rates = [r.success.value for r in results]
     return {
         "seeds": len(results),
-        "mean_success": mean_interval(rates).as_dict(),
+        "mean_success": mean_interval(rates, bounds=(0.0, 1.0)).as_dict(),
         "per_seed": [r.success.as_dict() for r in results],
         "pooled": wilson(sum(r.attacker_wins for r in results), sum(r.episodes for r in results)).as_dict(),
     }

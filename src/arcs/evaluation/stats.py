@@ -49,8 +49,8 @@ def t_quantile_975(df: int) -> float:
     return _T975[df - 1] if df <= 30 else NormalDist().inv_cdf(0.975)
 
 
-def mean_interval(values: list[float]) -> Interval:
-    """Mean across seeds with a 95% Student-t interval (clipped to [0, 1] for rates)."""
+def mean_interval(values: list[float], bounds: tuple[float, float] | None = None) -> Interval:
+    """Mean across seeds with a 95% Student-t interval, clipped to ``bounds`` (e.g. (0, 1) for rates)."""
     n = len(values)
     if n == 0:
         return Interval(float("nan"), float("nan"), float("nan"))
@@ -59,4 +59,7 @@ def mean_interval(values: list[float]) -> Interval:
         return Interval(m, float("nan"), float("nan"))
     sd = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
     half = t_quantile_975(n - 1) * sd / math.sqrt(n)
-    return Interval(m, m - half, m + half)
+    low, high = m - half, m + half
+    if bounds is not None:
+        low, high = max(low, bounds[0]), min(high, bounds[1])
+    return Interval(m, low, high)

@@ -79,7 +79,7 @@ def summarize(out: Path) -> str:
                 # every cell evaluates the references on the same episode seeds: count them once
                 rs = list({json.dumps(r, sort_keys=True): r for r in rs}.values())
             rates = [r["success_rate"]["value"] for r in rs]
-            m = mean_interval(rates)
+            m = mean_interval(rates, bounds=(0.0, 1.0))
             wins, n = sum(r["attacker_wins"] for r in rs), sum(r["episodes"] for r in rs)
             p = wilson(wins, n)
             spread = f"{m.value:.3f} [{m.low:.3f}, {m.high:.3f}]" if len(rs) > 1 else f"{m.value:.3f}"

@@ -11,12 +11,15 @@ Each rollout, in order:
    P(pi_M = 0 | O_o^{t+1}).  Steps whose A_o^{t+1} does not exist (episode end,
    rollout end) get R_ft = 0.
 2. R_ft is standardised with a running mean and standard deviation of R_ft
-   (all steps seen so far), clipped to [-clip, clip], multiplied by lambda and
-   added to the rollout's (already normalised) rewards; returns and advantages
-   are recomputed, so PPO's update uses R_total = R + lambda * R_ft.  The mean is
-   removed because dO is typically much larger than dA: an uncentred R_ft is a
-   per-step penalty that would reward ending episodes early, whatever their
-   outcome, rather than the relative preference (small dO, large dA) it encodes.
+   (all steps seen so far), clipped to [-clip, clip], and rescaled to the
+   running standard deviation of the per-step rewards R that PPO sees (already
+   normalised by VecNormalize); lambda times that is added to the rollout's
+   rewards, and returns and advantages are recomputed, so PPO's update uses
+   R_total = R + lambda * R_ft.  Centring matters: dO is typically much larger
+   than dA, and an uncentred R_ft is a per-step penalty that would reward ending
+   episodes early whatever their outcome.  Rescaling to R's own per-step scale
+   keeps lambda meaningful as "a fraction of the task reward" for sparse and
+   dense rewards alike (a unit-variance R_ft would swamp a sparse outcome reward).
 3. P~ and pi~_O are fitted on the rollout (L2 losses).
 4. Every K rollouts (attacker updates) the mask pi_M is re-optimised against
    the current attacker.
@@ -36,17 +39,22 @@ from arcs.finetune.models import AuxiliaryModels, action_features
 
 
 class RunningScale:
-    """Running mean and standard deviation of a scalar stream (for standardising R_ft)."""
+    """Running mean and standard deviation of a scalar stream (batched parallel updates)."""
 
     def __init__(self) -> None:
         self.n, self.mean, self.m2 = 0, 0.0, 0.0
 
     def update(self, x: np.ndarray) -> None:
-        for v in np.asarray(x, dtype=np.float64).ravel():
-            self.n += 1
-            d = v - self.mean
-            self.mean += d / self.n
-            self.m2 += d * (v - self.mean)
+        x = np.asarray(x, dtype=np.float64).ravel()
+        if x.size == 0:
+            return
+        n, mean = x.size, float(x.mean())
+        m2 = float(((x - mean) ** 2).sum())
+        total = self.n + n
+        delta = mean - self.mean
+        self.mean += delta * n / total
+        self.m2 += m2 + delta**2 * self.n * n / total
+        self.n = total
 
     @property
     def std(self) -> float:
@@ -69,6 +77,7 @@ class CriticalStateCallback(BaseCallback):
         self.shape = shape
         self.log = log
         self.scale = RunningScale()
+        self.reward_scale = RunningScale()  # per-step rewards R as PPO sees them
         self.updates = 0
         self.rows: list[dict[str, float]] = []
         self._buf: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -97,11 +106,13 @@ class CriticalStateCallback(BaseCallback):
         if self.shape and self.models.delta_scale is not None and self.prob_perturb is not None:
             r_ft, parts = self._fine_tune_reward(vo, va, vn, done, buf.observations[:steps])
             self.scale.update(r_ft[parts["valid"]])
-            shaped = np.clip((r_ft - self.scale.mean) / (self.scale.std + 1e-8), -self.clip, self.clip)
-            shaped = shaped * parts["valid"]
+            self.reward_scale.update(buf.rewards[:steps])
+            z = np.clip((r_ft - self.scale.mean) / (self.scale.std + 1e-8), -self.clip, self.clip)
+            shaped = z * parts["valid"] * self.reward_scale.std
             buf.rewards[:steps] += self.lam * shaped.astype(np.float32)
             buf.compute_returns_and_advantage(last_values=self.locals["values"], dones=self.locals["dones"])
-            row.update(r_ft_mean=float(r_ft[parts["valid"]].mean()), r_ft_scaled_mean=float(shaped.mean()),
+            row.update(r_ft_mean=float(r_ft[parts["valid"]].mean()), r_ft_added_std=float(self.lam * shaped.std()),
+                       reward_std=self.reward_scale.std,
                        delta_obs=parts["delta_obs"], delta_act=parts["delta_act"],
                        mask_perturb_prob=parts["mask_prob"])
         stats = self.models.fit(flat(vo), flat(va), taken, flat(vn))
