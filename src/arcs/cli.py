@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--game", help=f"game name (default {DEFAULT_GAME}; see `arcs games`)")
     a.add_argument("--victim", help="victim spec (default: the game's own; see `arcs victims`)")
     a.add_argument("--method", help="attack method (default baseline1; see `arcs methods`)")
-    a.add_argument("--reward", help="train on this reward file (checked by the generated-code safety path)")
+    a.add_argument("--reward", type=Path, help="train on this reward file (checked by the generated-code safety path)")
     a.add_argument("--steps", type=_positive, help="environment steps of attacker training")
     a.add_argument("--seed", type=int, help="seed of training (default 0)")
     a.add_argument("--out", type=Path, help="run folder (default runs/GAME__METHOD__sSEED__TIME)")
@@ -72,7 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--victim", help="victim (default: the run's, or the game's own)")
     e.add_argument("--episodes", type=_positive, default=200)
     e.add_argument("--seed", type=int, default=10_000, help="first episode seed")
-    e.add_argument("--references", default="zero,random", help="reference attackers to include ('' for none)")
+    e.add_argument("--references", default="all",
+                   help="reference attackers: comma-separated (zero, random, benign for highway games), "
+                        "'all' (default: every one the game has) or '' for none")
     e.add_argument("--stochastic", action="store_true", help="sample the attacker's actions")
     e.add_argument("--json", type=Path, help="also write the result to this file")
 
@@ -121,6 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
     from arcs.victims import zoo_cli
 
     zoo_cli.add_parser(sub)
+    from arcs.search import cli as search_cli
+
+    search_cli.add_parser(sub)
     return ap
 
 
@@ -153,6 +158,9 @@ def cmd_attack(args: argparse.Namespace) -> int:
         cfg.reward = f"file:{Path(args.reward).resolve()}"
         if args.method is None:
             cfg.method = "baseline1"
+        from arcs.rewards.generated import check_reward_source, read_reward_file
+
+        check_reward_source(read_reward_file(args.reward), cfg.game, cfg.victim, what=f"reward file {args.reward}")
     if args.stochastic_victim:
         cfg.victim_stochastic = True
     _apply_ppo_flags(args, cfg)
@@ -195,10 +203,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
     cfg.method = "baseline1"
     check_config(cfg)
-    refs = tuple(r for r in args.references.split(",") if r)
-    for r in refs:
-        if r not in ("zero", "random"):
-            raise ArcsError(f"unknown reference attacker {r!r}; use zero and/or random")
+    refs = None if args.references == "all" else tuple(r for r in args.references.split(",") if r)
     summary = evaluate_with_references(cfg, model, norm, refs)
     print_summary(summary)
     if args.json:
@@ -381,6 +386,13 @@ def cmd_methods(args: argparse.Namespace) -> int:
     for e in METHODS:
         print(f"{e.name:12s} {e.summary}")
     return 0
+
+
+@subcommand("search")
+def cmd_search(args: argparse.Namespace) -> int:
+    from arcs.search import cli as search_cli
+
+    return search_cli.run(args)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -115,10 +115,33 @@ def sb3_policy(model: Any, vecnorm: Any | None, deterministic: bool = True) -> A
     return act
 
 
+def benign_policy(spec: EnvSpec) -> AttackerPolicy:
+    """The benign reference of the highway games (an IDM car in the attacker's seat; see
+    :mod:`arcs.games.highway.reference`): pair it with :func:`reference_spec`."""
+    from arcs.games.highway.reference import benign_policy as highway_benign
+
+    return highway_benign(spec)
+
+
 REFERENCE_ATTACKERS: dict[str, Callable[[EnvSpec], AttackerPolicy]] = {
     "zero": zero_policy,
     "random": random_policy,
+    "benign": benign_policy,
 }
+
+
+def references_for(game: Any) -> tuple[str, ...]:
+    """The reference attackers a game supports: zero, random and the game's own extras."""
+    return ("zero", "random", *getattr(game, "extra_references", ()))
+
+
+def reference_spec(name: str, spec: EnvSpec) -> EnvSpec:
+    """The env spec a reference attacker plays in (the benign car changes the game's drivers)."""
+    if name == "benign":
+        from arcs.games.highway.reference import benign_spec
+
+        return benign_spec(spec)
+    return spec
 
 
 def across_seeds(results: list[EvalResult]) -> dict[str, Any]:

@@ -6,7 +6,15 @@ from pathlib import Path
 from typing import Any
 
 from arcs.config import AttackConfig
-from arcs.evaluation.evaluate import REFERENCE_ATTACKERS, EvalResult, evaluate, sb3_policy
+from arcs.errors import ArcsError
+from arcs.evaluation.evaluate import (
+    REFERENCE_ATTACKERS,
+    EvalResult,
+    evaluate,
+    reference_spec,
+    references_for,
+    sb3_policy,
+)
 from arcs.runs.folder import RunFolder
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.ppo import RewardFactory, TrainResult, save_attacker, train
@@ -28,11 +36,21 @@ def train_and_save(cfg: AttackConfig, run: RunFolder, resume: bool, reward: str,
 
 
 def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_path: Path | None,
-                             references: tuple[str, ...] = ("zero", "random")) -> dict[str, Any]:
-    """Success of the trained attacker and of the reference attackers, same episodes and seeds."""
+                             references: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """Success of the trained attacker and of the reference attackers, same episodes and seeds.
+
+    ``references=None`` means every reference the game supports (zero, random, and e.g.
+    the benign car of the highway games).
+    """
     from arcs.train.ppo import load_attacker
 
     spec = env_spec(cfg, "game")
+    supported = references_for(spec.make_game())
+    if references is None:
+        references = supported
+    for name in references:
+        if name not in supported:
+            raise ArcsError(f"game {cfg.game} has no reference attacker {name!r}; it has: {', '.join(supported)}")
     out: dict[str, Any] = {"episodes": cfg.eval_episodes, "eval_seed": cfg.eval_seed,
                            "victim": cfg.victim or spec.make_game().default_victim}
     results: dict[str, EvalResult] = {}
@@ -41,7 +59,8 @@ def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_pa
         results["attacker"] = evaluate(spec, sb3_policy(model, vecnorm, cfg.eval_deterministic),
                                        cfg.eval_episodes, cfg.eval_seed)
     for name in references:
-        results[name] = evaluate(spec, REFERENCE_ATTACKERS[name](spec), cfg.eval_episodes, cfg.eval_seed)
+        ref = reference_spec(name, spec)
+        results[name] = evaluate(ref, REFERENCE_ATTACKERS[name](ref), cfg.eval_episodes, cfg.eval_seed)
     out["results"] = {k: v.as_dict() for k, v in results.items()}
     if "attacker" in results:
         att = results["attacker"].success

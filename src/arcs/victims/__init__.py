@@ -41,6 +41,10 @@ def _builtin(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim
         raise ArcsError(f"no built-in victim {arg!r}; shipped: {', '.join(builtin_names()) or 'none'} "
                         "(re-train with scripts/train_builtin_victims.py)")
     policy = MLPPolicy.load(path)
+    if policy.meta.get("kind") == "qnet":  # discrete-action Q-network victims (the highway games)
+        from arcs.games.highway.victims import load_dqn_victim
+
+        return load_dqn_victim(arg, game, stochastic, seed)
     check_obs_dim(policy.obs_dim, game, f"builtin:{arg}")
     return MLPVictim(policy, f"builtin:{arg}", stochastic, seed)
 
