@@ -42,8 +42,8 @@ class CSSettings:
     """Settings of critical-state fine-tuning (the paper's defaults; bounds from the game)."""
 
     finetune_steps: int
-    mask_steps: int = 100_000
-    mask_refit_steps: int = 30_000
+    mask_steps: int
+    mask_refit_steps: int
     lam: float = 0.3
     refit_every: int = 10  # K: re-optimise pi_M every K attacker updates
     c1: int | None = None
@@ -58,7 +58,10 @@ class CSSettings:
         extra = dict(cfg.extra)
         known = set(cls.__dataclass_fields__)
         cs = {k: v for k, v in extra.items() if k in known}
+        # Budgets default to fractions of the pre-training budget (the paper gives none).
         cs.setdefault("finetune_steps", max(cfg.steps // 2, 1))
+        cs.setdefault("mask_steps", max(cfg.steps // 2, 1))
+        cs.setdefault("mask_refit_steps", max(cfg.steps // 5, 1))
         return cls(**cs)
 
 
