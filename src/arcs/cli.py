@@ -408,7 +408,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         out = getattr(args, "out", None)
-        hint = f" (resume with: arcs attack --resume --out {out})" if out else ""
+        resumable = {"attack": "arcs attack --resume --out", "search": "arcs search --resume --out"}
+        hint = f" (resume with: {resumable[args.command]} {out})" if out and args.command in resumable else ""
         print(f"arcs: interrupted{hint}", file=sys.stderr)
         return 130
 

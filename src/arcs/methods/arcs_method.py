@@ -8,7 +8,10 @@
 
 Search settings come from ``AttackConfig.extra``: ``llm`` (default "offline"),
 ``rounds`` (4), ``candidates`` (4), ``search_steps`` (per-candidate budget,
-default ``steps // 4``), ``workers`` (2), ``executor`` ("local"), ``ray_address``.
+default ``steps // 4``), ``workers`` (2), ``executor`` ("local"), ``ray_address``
+and ``llm_settings`` (a mapping of :class:`arcs.llm.registry.LLMSettings` fields:
+``base_url``, ``api_key_env``, ``temperature``, ``timeout_s``, ...; an API key
+itself is better left in the environment).
 """
 
 from __future__ import annotations
@@ -25,14 +28,21 @@ SEARCH_KEYS = ("llm", "rounds", "candidates", "search_steps", "workers", "execut
 
 def search_config(cfg: AttackConfig) -> Any:
     """The reward search's settings derived from an attack config."""
+    from arcs.errors import ArcsError
+    from arcs.llm.registry import LLMSettings
     from arcs.search.config import SearchConfig
 
     extra = cfg.extra
+    try:
+        llm_settings = LLMSettings(**extra.get("llm_settings", {}))
+    except TypeError as exc:
+        raise ArcsError(f"bad extra.llm_settings in the config: {exc}") from None
     return SearchConfig(
         game=cfg.game, victim=cfg.victim, llm=extra.get("llm", "offline"), rounds=int(extra.get("rounds", 4)),
         candidates=int(extra.get("candidates", 4)), steps=int(extra.get("search_steps", max(cfg.steps // 4, 1))),
         seed=cfg.seed, workers=int(extra.get("workers", 2)), executor=extra.get("executor", "local"),
         ray_address=extra.get("ray_address"), victim_stochastic=cfg.victim_stochastic, ppo=cfg.ppo,
+        llm_settings=llm_settings,
     )
 
 

@@ -1,0 +1,210 @@
+"""The AST gate: a static check every reward source passes before it is ever executed.
+
+Rules (a source that breaks any one is refused with the rule and line):
+
+- at most :data:`MAX_SOURCE_CHARS` characters and :data:`MAX_AST_NODES` syntax nodes;
+- the module holds only imports, one ``class RewardCalculator`` (no bases other than
+  ``object``, no keywords, no decorators) with a ``compute`` method, module-level helper
+  functions, simple constant assignments and docstrings;
+- imports: only ``import numpy`` / ``import numpy as NAME`` / ``import math`` / ``import math
+  as NAME`` and ``from numpy|math import NAME`` for a name of the curated namespace; at run
+  time they are bound to the curated namespaces, never to the real modules;
+- names: no name starting with two underscores (``__import__``, ``__builtins__``, ...),
+  except the method name ``__init__``; single-underscore names (``_phi``, ``_``) are allowed;
+- the builtins ``exec``, ``eval``, ``compile``, ``open``, ``getattr``, ``setattr``, ``delattr``,
+  ``globals``, ``locals``, ``vars``, ``dir``, ``type``, ``object``, ``super``, ``input``,
+  ``print``, ``breakpoint``, ``help``, ``memoryview`` and friends are refused by name (they are
+  also absent from the run-time builtins);
+- attributes: never a name starting with ``__``; on ``self`` any other name (the paper's own
+  rewards use ``self._stats`` and ``self._update_stats``), and only ``self`` attributes may be
+  assigned or deleted; on anything else reading only the names in
+  :data:`arcs.rewards.generated.namespace.ALLOWED_ATTRIBUTES` (curated numpy/math functions,
+  a few ndarray/dict/list/str methods and the reward-context fields);
+- no ``global``/``nonlocal``, ``with``, ``async``, ``yield``/``await``, ``try``/``finally``
+  (a ``finally`` or a bare ``except`` could swallow the guard's time limit), no decorators,
+  no walrus on attributes, no star-imports, no string-formatting method ``format``.
+"""
+
+from __future__ import annotations
+
+import ast
+from dataclasses import dataclass
+
+from arcs.errors import ArcsError
+from arcs.rewards.generated.namespace import ALLOWED_ATTRIBUTES, MODULES, allowed_from_import
+
+MAX_SOURCE_CHARS = 20_000
+MAX_AST_NODES = 5_000
+CLASS_NAME = "RewardCalculator"
+
+FORBIDDEN_NAMES = frozenset({
+    "exec", "eval", "compile", "open", "getattr", "setattr", "delattr", "hasattr", "globals", "locals",
+    "vars", "dir", "type", "object", "super", "input", "print", "breakpoint", "help", "memoryview",
+    "classmethod", "staticmethod", "property", "exit", "quit", "copyright", "credits", "license",
+    "BaseException", "SystemExit", "KeyboardInterrupt", "GeneratorExit",
+})
+
+_REFUSED_NODES: dict[type, str] = {
+    ast.Global: "'global' statements", ast.Nonlocal: "'nonlocal' statements", ast.With: "'with' blocks",
+    ast.AsyncWith: "'async with'", ast.AsyncFor: "'async for'", ast.AsyncFunctionDef: "async functions",
+    ast.Await: "'await'", ast.Yield: "'yield'", ast.YieldFrom: "'yield from'", ast.Delete: "'del'",
+}
+
+
+class RewardRejected(ArcsError):
+    """Reward code refused by the safety path (the gate, the validation run or the guard)."""
+
+
+@dataclass(frozen=True)
+class GateReport:
+    """What the gate found in an accepted source."""
+
+    n_chars: int
+    n_nodes: int
+    imports: tuple[str, ...]
+    self_attributes: tuple[str, ...]
+
+
+def _fail(node: ast.AST | None, why: str) -> RewardRejected:
+    line = getattr(node, "lineno", None)
+    return RewardRejected(f"reward code refused: {why}" + (f" (line {line})" if line else ""))
+
+
+def check_source(source: str) -> GateReport:
+    """Check ``source`` against the gate's rules; raise :class:`RewardRejected` naming the broken rule."""
+    if not isinstance(source, str):
+        raise RewardRejected("reward code refused: source is not text")
+    if len(source) > MAX_SOURCE_CHARS:
+        raise RewardRejected(f"reward code refused: {len(source)} characters, above the limit of {MAX_SOURCE_CHARS}")
+    try:
+        tree = ast.parse(source)
+    except SyntaxError as exc:
+        raise RewardRejected(f"reward code does not parse: {exc.msg} (line {exc.lineno})") from None
+    except (ValueError, RecursionError, MemoryError) as exc:
+        raise RewardRejected(f"reward code does not parse: {type(exc).__name__}") from None
+    nodes = list(ast.walk(tree))
+    if len(nodes) > MAX_AST_NODES:
+        raise RewardRejected(f"reward code refused: {len(nodes)} syntax nodes, above the limit of {MAX_AST_NODES}")
+    imports = _check_module_body(tree)
+    self_attrs: set[str] = set()
+    for node in nodes:
+        _check_node(node, self_attrs)
+    return GateReport(len(source), len(nodes), tuple(imports), tuple(sorted(self_attrs)))
+
+
+def _check_module_body(tree: ast.Module) -> list[str]:
+    imports: list[str] = []
+    classes = []
+    for stmt in tree.body:
+        if isinstance(stmt, ast.Import):
+            for alias in stmt.names:
+                if alias.name not in MODULES:
+                    raise _fail(stmt, f"import of {alias.name!r} (only 'import numpy' and 'import math')")
+                imports.append(alias.name)
+        elif isinstance(stmt, ast.ImportFrom):
+            imports.append(_check_from_import(stmt))
+        elif isinstance(stmt, ast.ClassDef):
+            classes.append(stmt)
+        elif isinstance(stmt, ast.FunctionDef):
+            pass  # module-level helper functions; their bodies are checked like any other code
+        elif isinstance(stmt, (ast.Assign, ast.AnnAssign)):
+            targets = stmt.targets if isinstance(stmt, ast.Assign) else [stmt.target]
+            if not all(isinstance(t, ast.Name) for t in targets):
+                raise _fail(stmt, "module-level assignments may only bind plain names")
+        elif isinstance(stmt, ast.Expr) and isinstance(stmt.value, ast.Constant) and isinstance(stmt.value.value, str):
+            pass  # docstring
+        else:
+            raise _fail(stmt, f"module-level {type(stmt).__name__} statement (only imports, the class, "
+                              "helper functions and constants)")
+    if len(classes) != 1 or classes[0].name != CLASS_NAME:
+        names = ", ".join(c.name for c in classes) or "none"
+        raise RewardRejected(f"reward code refused: it must define exactly one class named {CLASS_NAME} "
+                             f"(found: {names})")
+    cls = classes[0]
+    if cls.decorator_list or cls.keywords:
+        raise _fail(cls, "class decorators and keywords (metaclass=...)")
+    if any(not (isinstance(b, ast.Name) and b.id == "object") for b in cls.bases):
+        raise _fail(cls, f"{CLASS_NAME} may not inherit from anything but object")
+    methods = {s.name: s for s in cls.body if isinstance(s, ast.FunctionDef)}
+    if "compute" not in methods:
+        raise _fail(cls, f"{CLASS_NAME} has no compute() method")
+    for stmt in cls.body:
+        if isinstance(stmt, ast.ClassDef):
+            raise _fail(stmt, "nested classes")
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ClassDef) and node is not cls:
+            raise _fail(node, "more than one class")
+        if isinstance(node, (ast.Import, ast.ImportFrom)) and node not in tree.body:
+            # imports inside functions are allowed with the same rules (the paper's rewards do this)
+            if isinstance(node, ast.Import):
+                for alias in node.names:
+                    if alias.name not in MODULES:
+                        raise _fail(node, f"import of {alias.name!r} (only 'import numpy' and 'import math')")
+            else:
+                _check_from_import(node)
+    return imports
+
+
+def _check_from_import(stmt: ast.ImportFrom) -> str:
+    mod = stmt.module or ""
+    if stmt.level != 0 or mod not in MODULES:
+        raise _fail(stmt, f"import from {mod or '.'!r} (only numpy and math)")
+    allowed = allowed_from_import(mod)
+    for alias in stmt.names:
+        if alias.name == "*":
+            raise _fail(stmt, "star imports")
+        if alias.name not in allowed:
+            raise _fail(stmt, f"'{alias.name}' is not in the curated {mod} namespace")
+    return mod
+
+
+def _check_name(node: ast.AST, name: str, what: str) -> None:
+    if name.startswith("__") and not (what == "function" and name == "__init__"):
+        raise _fail(node, f"{what} {name!r}: names starting with '__' are not allowed")
+    if name in FORBIDDEN_NAMES:
+        raise _fail(node, f"{what} {name!r} is not allowed")
+
+
+def _check_node(node: ast.AST, self_attrs: set[str]) -> None:
+    for kind, why in _REFUSED_NODES.items():
+        if isinstance(node, kind):
+            raise _fail(node, why)
+    if isinstance(node, ast.Try) or type(node).__name__ == "TryStar":
+        if node.finalbody:
+            raise _fail(node, "'finally' blocks")
+        for h in node.handlers:
+            if h.type is None:
+                raise _fail(h, "bare 'except:' (name the exception, e.g. 'except ZeroDivisionError')")
+    elif isinstance(node, ast.Name):
+        _check_name(node, node.id, "name")
+    elif isinstance(node, ast.Attribute):
+        attr = node.attr
+        if attr.startswith("__"):
+            raise _fail(node, f"attribute {attr!r}: attributes starting with '__' are not allowed")
+        if isinstance(node.value, ast.Name) and node.value.id == "self":
+            self_attrs.add(attr)
+        elif not isinstance(node.ctx, ast.Load):
+            raise _fail(node, f"assigning attribute {attr!r} of anything but self")
+        elif attr not in ALLOWED_ATTRIBUTES:
+            raise _fail(node, f"attribute {attr!r} is not in the allowed list (numpy/math functions, "
+                              "a few array/dict methods, self.ATTR)")
+    elif isinstance(node, (ast.FunctionDef, ast.Lambda)):
+        if isinstance(node, ast.FunctionDef):
+            if node.decorator_list:
+                raise _fail(node, "decorators")
+            _check_name(node, node.name, "function")
+        args = node.args
+        for a in [*args.posonlyargs, *args.args, *args.kwonlyargs, args.vararg, args.kwarg]:
+            if a is not None:
+                _check_name(node, a.arg, "argument")
+    elif isinstance(node, ast.alias):
+        if node.asname is not None:
+            _check_name(node, node.asname, "import alias")
+    elif isinstance(node, ast.ExceptHandler):
+        if node.name is not None:
+            _check_name(node, node.name, "name")
+    elif isinstance(node, ast.keyword):
+        if node.arg is not None and node.arg.startswith("__"):
+            raise _fail(node, f"keyword {node.arg!r}")
+    elif isinstance(node, ast.NamedExpr):
+        _check_name(node, node.target.id, "name")

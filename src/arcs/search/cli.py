@@ -1,0 +1,78 @@
+"""``arcs search``: the reward search from the command line."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+
+def _positive(text: str) -> int:
+    try:
+        v = int(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
+    return v
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``search`` subcommand to the ``arcs`` parser."""
+    s = subparsers.add_parser("search", help="search for an adversarial reward (LLM reward iteration)")
+    s.add_argument("--game", help="game name (default sumo2d)")
+    s.add_argument("--victim", help="victim spec (default: the game's own)")
+    s.add_argument("--llm", help="offline (default; not an LLM) | openai:MODEL | replay:RUN_DIR")
+    s.add_argument("--rounds", type=_positive, help="reward rounds N_reward (default 4)")
+    s.add_argument("--candidates", type=_positive, help="candidates per round N_cand (default 4)")
+    s.add_argument("--steps", type=_positive, help="training steps of each candidate (default 200000)")
+    s.add_argument("--seed", type=int, help="seed (default 0)")
+    s.add_argument("--out", type=Path, required=True, help="search folder (transcripts, selected_reward.py)")
+    s.add_argument("--workers", type=_positive, help="candidates trained at once (default 1)")
+    s.add_argument("--executor", choices=["local", "ray"], help="local process pool (default) or Ray")
+    s.add_argument("--ray-address", help="Ray cluster to connect to (default: start a local instance)")
+    s.add_argument("--resume", action="store_true", help="continue the search in --out where it stopped")
+    s.add_argument("--config", type=Path, help="YAML/JSON file of search settings (flags override it)")
+    s.add_argument("--base-url", help="OpenAI-compatible server URL (default: OPENAI_BASE_URL or OpenAI)")
+    s.add_argument("--n-envs", type=_positive, help="PPO parallel environments (default 8)")
+    s.add_argument("--n-steps", type=_positive, help="PPO rollout steps per env per update (default 2048)")
+    s.add_argument("--batch-size", type=_positive, help="PPO minibatch size (default 512)")
+    return s
+
+
+def build_config(args: argparse.Namespace):
+    """The :class:`~arcs.search.config.SearchConfig` from a config file and the flags."""
+    from arcs.config import load_config_file
+    from arcs.search.config import SearchConfig
+
+    cfg = SearchConfig.from_dict(load_config_file(args.config)) if args.config else SearchConfig()
+    for flag in ("game", "victim", "llm", "rounds", "candidates", "steps", "seed", "workers", "executor",
+                 "ray_address"):
+        val = getattr(args, flag, None)
+        if val is not None:
+            setattr(cfg, flag, val)
+    if args.base_url:
+        cfg.llm_settings.base_url = args.base_url
+    for flag in ("n_envs", "n_steps", "batch_size"):
+        val = getattr(args, flag, None)
+        if val is not None:
+            setattr(cfg.ppo, flag, val)
+    if cfg.ppo.batch_size > cfg.ppo.n_steps * cfg.ppo.n_envs:
+        cfg.ppo.batch_size = cfg.ppo.n_steps * cfg.ppo.n_envs
+    return cfg
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run (or resume) the search; print where the selected reward is."""
+    from arcs.search.loop import run_search
+
+    cfg = build_config(args)
+    result = run_search(cfg, args.out, resume=args.resume)
+    sel = result.summary["selected"]
+    usage = result.summary["usage"]
+    print(f"selected: {sel['label']} (final win rate {sel['final_win_rate']})")
+    print(f"reward file: {result.selected}")
+    print(f"backend calls recorded: {usage['calls']} (network calls {usage['network_calls']}, "
+          f"tokens {usage['total_tokens']})")
+    print(f"train on it: arcs attack --game {cfg.game} --reward {result.selected} --steps N")
+    return 0

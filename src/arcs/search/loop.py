@@ -1,0 +1,339 @@
+"""The reward search loop (Algorithm 1, lines 1-11): generate, validate, train in parallel, evaluate.
+
+For each of ``rounds`` rounds: the generator writes ``candidates`` rewards
+(round 1 from static task information; later rounds also see the incumbent
+best reward with its feedback and the errors of the previous round's failed
+candidates); each answer is parsed and validated (a refused answer is sent
+back with its error, up to ``max_regenerations`` times); the accepted ones
+train fresh attackers in parallel; the evaluator sees the round's candidates
+plus the incumbent and names the best (unusable answer: the highest final win
+rate decides, recorded as a fallback).  The final incumbent is saved as
+``selected_reward.py``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import arcs.rewards.generated  # noqa: F401  (installs the file:PATH loader for every CLI command)
+from arcs.errors import ArcsError, RunFolderError
+from arcs.llm.base import (
+    CandidateView,
+    EvaluationRequest,
+    GenerationRequest,
+    LLMBackend,
+    LLMError,
+    LLMReply,
+)
+from arcs.llm.parsing import ParseError, extract_code, parse_choice
+from arcs.llm.prompts import PromptBuilder, Templates
+from arcs.llm.registry import make_backend
+from arcs.runs.folder import package_versions, write_json
+from arcs.search.config import SearchConfig
+from arcs.search.executors import Executor, make_executor
+from arcs.search.feedback import as_markdown, final_win_rate
+from arcs.search.trainer import CandidateJob
+from arcs.search.transcript import SearchFolder
+from arcs.train.attacker_env import EnvSpec
+
+MAX_FAILURES_SHOWN = 8
+
+
+@dataclass
+class SearchResult:
+    """What a finished search leaves: the selected reward file and the summary."""
+
+    folder: Path
+    selected: Path
+    summary: dict[str, Any]
+
+
+@dataclass
+class _Candidate:
+    rnd: int
+    k: int
+    key: str
+    label: str
+    code: str | None
+    error: str | None
+    result: dict[str, Any] | None = None
+
+    def view(self) -> CandidateView:
+        fb = self.result["feedback"] if self.result else []
+        err = self.error or (self.result.get("error") if self.result and self.result["status"] != "ok" else None)
+        return CandidateView(self.label, self.code, fb, err)
+
+
+class RewardSearch:
+    """One search in one folder; :meth:`run` does (or resumes) all of it."""
+
+    def __init__(self, cfg: SearchConfig, out: str | Path, resume: bool = False,
+                 backend: LLMBackend | None = None, executor: Executor | None = None,
+                 log: Any = print) -> None:
+        self.folder = SearchFolder(out)
+        self.log = log or (lambda *a, **k: None)
+        path = self.folder.path
+        saved = path / "search.json"
+        if resume and not saved.is_file():
+            if (path / "calls").exists():
+                raise RunFolderError(f"{path} is not a search folder (no search.json); nothing to resume")
+            resume = False  # killed before anything was recorded: start afresh
+        if resume:
+            old = SearchConfig.from_dict(self.folder.read(saved))
+            old.workers, old.executor, old.ray_address = cfg.workers, cfg.executor, cfg.ray_address
+            old.llm_settings.api_key = cfg.llm_settings.api_key or old.llm_settings.api_key
+            if cfg.llm != old.llm and not cfg.llm.startswith("replay:"):
+                self.log(f"resume: keeping the recorded backend {old.llm} (asked: {cfg.llm})")
+            elif cfg.llm != old.llm:
+                old.llm = cfg.llm
+            cfg = old
+        else:
+            if path.exists() and (not path.is_dir() or any(p.name != "search.json" for p in path.iterdir())):
+                raise RunFolderError(f"search folder {path} already exists; pass --resume to continue it "
+                                     "or choose another --out")
+            path.mkdir(parents=True, exist_ok=True)
+        cfg.validate()
+        self.cfg = cfg
+        self._check_game()
+        self.backend = backend if backend is not None else make_backend(cfg.llm, cfg.llm_settings)
+        self.backend.check()  # fail fast: before any training
+        if not resume:
+            write_json(path / "search.json", cfg.to_dict())
+            write_json(path / "versions.json", package_versions())
+        self._executor = executor
+        self._transitions: list | None = None
+        self.prompts = PromptBuilder(self._game, Templates(cfg.llm_settings.template_dir))
+        self.calls_made = 0
+
+    # -- setup ---------------------------------------------------------------------------------
+    def _check_game(self) -> None:
+        from arcs.games import make_game
+        from arcs.victims import load_victim
+
+        game = make_game(self.cfg.game)
+        load_victim(self.cfg.victim, game)
+        self._game = game
+        self._features = tuple(game.features())
+
+    @property
+    def executor(self) -> Executor:
+        if self._executor is None:
+            self._executor = make_executor(self.cfg.executor, self.cfg.workers, self.cfg.ray_address)
+        return self._executor
+
+    def _status(self, state: str, **extra: Any) -> None:
+        write_json(self.folder.path / "status.json", {"state": state, "time": time.time(), **extra})
+
+    # -- backend calls, recorded -----------------------------------------------------------------
+    def _ask(self, call_id: str, request: GenerationRequest | EvaluationRequest) -> LLMReply:
+        recorded = self.folder.recorded_reply(call_id)
+        if recorded is not None:
+            return recorded
+        self.folder.write_prompt(call_id, request.system, request.prompt)
+        if isinstance(request, GenerationRequest):
+            reply = self.backend.generate(request)
+        else:
+            reply = self.backend.evaluate(request)
+        self.calls_made += 1
+        self.folder.write_reply(call_id, self.backend.name, reply)
+        return reply
+
+    # -- generation ------------------------------------------------------------------------------
+    def _transitions_for_validation(self) -> list:
+        if self._transitions is None:
+            from arcs.rewards.generated import validation_transitions
+
+            self._transitions = validation_transitions(self.cfg.game, self.cfg.victim, seed=self.cfg.seed)
+        return self._transitions
+
+    def _validate(self, code: str):
+        from arcs.rewards.generated import validate_source
+
+        return validate_source(code, self._transitions_for_validation(), game=self.cfg.game,
+                               victim=self.cfg.victim, timeout_s=self.cfg.validation_timeout_s,
+                               memory_mb=self.cfg.validation_memory_mb, call_timeout_s=self.cfg.call_timeout_s)
+
+    def _generate(self, rnd: int, k: int, best: CandidateView | None, failures: list[CandidateView]) -> _Candidate:
+        key, label = f"r{rnd}c{k}", f"round {rnd} candidate {k}"
+        cdir = self.folder.candidate_dir(rnd, k)
+        saved = self.folder.read(cdir / "candidate.json")
+        if saved is not None:
+            return _Candidate(rnd, k, key, label, saved.get("code"), saved.get("error"))
+        error: str | None = None
+        code: str | None = None
+        calls = []
+        for attempt in range(self.cfg.max_regenerations + 1):
+            call_id = f"r{rnd}-c{k}-a{attempt}"
+            calls.append(call_id)
+            prompt = self.prompts.generation(best, failures, previous_error=error)
+            req = GenerationRequest(call_id, rnd, k, attempt, self.prompts.system, prompt, self.prompts.description,
+                                    self._features, best, failures, error,
+                                    seed=self.cfg.seed * 1000 + 10 * rnd + k)
+            try:
+                reply = self._ask(call_id, req)
+            except LLMError as exc:
+                error, code = f"the backend gave no answer: {exc}", None
+                break
+            try:
+                code = extract_code(reply.text)
+            except ParseError as exc:
+                error, code = f"the answer could not be used: {exc}", None
+                self.folder.write_call_file(call_id, "validation.json", {"ok": False, "error": error})
+                continue
+            self.folder.write_call_file(call_id, "code.py", code)
+            vpath = self.folder.call_dir(call_id) / "validation.json"
+            verdict = self.folder.read(vpath)
+            if verdict is None:
+                verdict = self._validate(code).as_dict()
+                self.folder.write_call_file(call_id, "validation.json", verdict)
+            if verdict["ok"]:
+                error = None
+                break
+            error = verdict["error"]
+        if error is not None:
+            code_kept = code
+            code = None
+            self.log(f"  {label}: refused ({error})")
+        else:
+            code_kept = code
+        self.folder.write(cdir / "candidate.json", {"key": key, "label": label, "accepted": error is None,
+                                                    "code": code, "error": error, "calls": calls,
+                                                    "last_code": code_kept})
+        if code is not None:
+            self.folder.write(cdir / "reward.py", code)
+        return _Candidate(rnd, k, key, label, code, error)
+
+    # -- training ----------------------------------------------------------------------------------
+    def _train(self, cands: list[_Candidate]) -> None:
+        jobs = []
+        for c in cands:
+            cdir = self.folder.candidate_dir(c.rnd, c.k)
+            if c.code is None:
+                continue
+            saved = self.folder.read(cdir / "result.json")
+            if saved is not None:
+                c.result = saved
+                continue
+            spec = EnvSpec(self.cfg.game, self.cfg.victim, reward="game", victim_stochastic=self.cfg.victim_stochastic)
+            jobs.append((c, CandidateJob(c.key, c.label, c.code, spec, self.cfg.ppo, self.cfg.steps,
+                                         self.cfg.seed + 100 * c.rnd + c.k, str(cdir), self.cfg.checkpoints,
+                                         self.cfg.call_timeout_s, self.cfg.candidate_memory_mb)))
+        if jobs:
+            self.log(f"  training {len(jobs)} candidate(s) for {self.cfg.steps} steps each "
+                     f"({self.executor.name}, {self.cfg.workers} worker(s))")
+            results = self.executor.run([j for _, j in jobs], self.cfg.candidate_timeout_s)
+            for (c, _), res in zip(jobs, results, strict=True):
+                c.result = res
+        for c in cands:
+            if c.result is not None:
+                cdir = self.folder.candidate_dir(c.rnd, c.k)
+                if not (cdir / "feedback.md").is_file():
+                    self.folder.write(cdir / "feedback.md", as_markdown(c.result["feedback"]))
+                wr = final_win_rate(c.result["feedback"])
+                state = "ok" if c.result["status"] == "ok" else f"failed: {c.result['error']}"
+                self.log(f"  {c.label}: {state}; final win rate {wr if wr is None else round(wr, 3)}")
+
+    # -- evaluation ----------------------------------------------------------------------------------
+    def _evaluate(self, rnd: int, cands: list[_Candidate], incumbent: dict[str, Any] | None) -> dict[str, Any]:
+        path = self.folder.evaluation_path(rnd)
+        saved = self.folder.read(path)
+        if saved is not None:
+            return saved
+        entries = [{"key": c.key, "label": c.label, "code": c.code, "view": c.view()} for c in cands]
+        if incumbent is not None:
+            inc_view = CandidateView(f"{incumbent['label']} (best so far)", incumbent["code"], incumbent["feedback"])
+            entries.append({"key": incumbent["key"], "label": incumbent["label"], "code": incumbent["code"],
+                            "view": inc_view})
+        views = [e["view"] for e in entries]
+        call_id = f"r{rnd}-eval"
+        req = EvaluationRequest(call_id, rnd, self.prompts.system, self.prompts.evaluation(views), views,
+                                seed=self.cfg.seed * 1000 + 10 * rnd)
+        fallback_reason = None
+        chosen = None
+        reason = ""
+        try:
+            reply = self._ask(call_id, req)
+            choice = parse_choice(reply.text, len(views))
+            if views[choice.index].error or not views[choice.index].feedback:
+                fallback_reason = f"the evaluator named candidate {choice.index}, which failed or has no feedback"
+            else:
+                chosen, reason = choice.index, choice.reason
+        except (ParseError, LLMError) as exc:
+            fallback_reason = str(exc)
+        if chosen is None:
+            scored = [(final_win_rate(v.feedback), -i) for i, v in enumerate(views) if not v.error and v.feedback]
+            if scored:
+                chosen = -max(scored)[1]
+                reason = f"fallback: highest final win rate ({views[chosen].final_win_rate:.3f})"
+        out: dict[str, Any] = {"round": rnd, "call": call_id, "fallback": fallback_reason is not None,
+                               "fallback_reason": fallback_reason, "index": chosen, "reason": reason,
+                               "shown": [e["label"] for e in entries]}
+        if chosen is not None:
+            e = entries[chosen]
+            out["best"] = {"key": e["key"], "label": e["label"], "code": e["code"], "feedback": e["view"].feedback}
+        else:
+            out["best"] = incumbent
+        self.folder.write(path, out)
+        return out
+
+    # -- the loop ------------------------------------------------------------------------------------
+    def run(self) -> SearchResult:
+        cfg = self.cfg
+        self._status("running")
+        incumbent: dict[str, Any] | None = None
+        failures: list[CandidateView] = []
+        rounds: list[dict[str, Any]] = []
+        try:
+            for rnd in range(1, cfg.rounds + 1):
+                self.log(f"round {rnd}/{cfg.rounds}")
+                best_view = (CandidateView(incumbent["label"], incumbent["code"], incumbent["feedback"])
+                             if incumbent else None)
+                cands = [self._generate(rnd, k, best_view, failures) for k in range(cfg.candidates)]
+                self._train(cands)
+                ev = self._evaluate(rnd, cands, incumbent)
+                incumbent = ev["best"]
+                failures = [c.view() for c in cands if c.view().error][:MAX_FAILURES_SHOWN]
+                rounds.append({"round": rnd, "choice": {k: ev[k] for k in ("index", "reason", "fallback",
+                                                                               "fallback_reason")},
+                               "best": incumbent["label"] if incumbent else None,
+                               "candidates": [{"key": c.key, "label": c.label,
+                                               "status": ("refused" if c.code is None else
+                                                          c.result["status"] if c.result else "untrained"),
+                                               "error": c.view().error,
+                                               "final_win_rate": final_win_rate(c.result["feedback"])
+                                               if c.result else None} for c in cands]})
+                if incumbent:
+                    self.log(f"  best after round {rnd}: {incumbent['label']}"
+                             f"{' (fallback)' if ev['fallback'] else ''}")
+        except BaseException as exc:
+            self._status("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=str(exc)[:500])
+            raise
+        finally:
+            if self._executor is not None:
+                self._executor.close()
+        if incumbent is None:
+            self._status("failed", error="no candidate reward trained successfully")
+            raise ArcsError(f"search in {self.folder.path}: no candidate reward trained successfully; "
+                            "see the round_*/candidate_*/result.json files")
+        selected = self.folder.path / "selected_reward.py"
+        header = (f"# Selected by arcs search ({cfg.llm}) on {cfg.game}: {incumbent['label']}, final win rate "
+                  f"{final_win_rate(incumbent['feedback'])} after {cfg.steps} steps.\n"
+                  f"# Train on it: arcs attack --game {cfg.game} --reward {selected.name}\n")
+        selected.write_text(header + incumbent["code"])
+        summary = {"game": cfg.game, "victim": cfg.victim, "llm": cfg.llm, "rounds": rounds,
+                   "selected": {"label": incumbent["label"], "key": incumbent["key"], "path": str(selected),
+                                "final_win_rate": final_win_rate(incumbent["feedback"])},
+                   "usage": self.folder.usage(), "calls_made_this_session": self.calls_made}
+        write_json(self.folder.path / "summary.json", summary)
+        self._status("finished")
+        return SearchResult(self.folder.path, selected, summary)
+
+
+def run_search(cfg: SearchConfig, out: str | Path, resume: bool = False, backend: LLMBackend | None = None,
+               executor: Executor | None = None, log: Any = print) -> SearchResult:
+    """Run (or resume) a reward search in ``out``; returns the selected reward file and the summary."""
+    return RewardSearch(cfg, out, resume=resume, backend=backend, executor=executor, log=log).run()
+

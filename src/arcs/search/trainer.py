@@ -1,0 +1,110 @@
+"""Train one candidate reward: a fresh attacker for a fixed budget, in its own process.
+
+:func:`run_candidate` is what executors run.  It limits the process's memory,
+trains through :func:`arcs.train.ppo.train` with the candidate's code behind
+the guard, and writes ``result.json`` (status, error, feedback, metric rows)
+atomically: its presence is what marks the training as finished on resume.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from arcs.config import PPOConfig
+from arcs.runs.folder import write_json
+from arcs.train.attacker_env import EnvSpec
+
+
+@dataclass
+class CandidateJob:
+    """Everything a worker needs to train one candidate (picklable)."""
+
+    key: str  # e.g. "r2c1"
+    label: str
+    source: str
+    spec: EnvSpec
+    ppo: PPOConfig
+    steps: int
+    seed: int
+    folder: str  # the candidate's folder; training goes to folder/train, the verdict to folder/result.json
+    n_checkpoints: int = 10
+    call_timeout_s: float = 1.0
+    memory_mb: int = 0
+
+    @property
+    def result_path(self) -> Path:
+        return Path(self.folder) / "result.json"
+
+
+def _limit_memory(mb: int) -> None:
+    if mb <= 0:
+        return
+    import resource
+
+    try:
+        _, hard = resource.getrlimit(resource.RLIMIT_AS)
+        soft = mb * 1024 * 1024
+        if hard != resource.RLIM_INFINITY:
+            soft = min(soft, hard)
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+    except (ValueError, OSError):
+        pass
+
+
+def failed_result(job: CandidateJob, error: str, wall_s: float = 0.0) -> dict[str, Any]:
+    """The verdict of a candidate whose training never reported (killed, crashed worker)."""
+    return {"key": job.key, "label": job.label, "status": "failed", "error": error, "feedback": [],
+            "metrics": [], "timesteps": 0, "wall_s": wall_s}
+
+
+def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any]:
+    """Train the candidate and return (and write) its verdict; never raises for bad reward code."""
+    import torch
+
+    from arcs.rewards.generated import guarded_factory
+    from arcs.runs.folder import RunFolder
+    from arcs.search.feedback import checkpoints
+    from arcs.train.ppo import train
+
+    t0 = time.time()
+    torch.set_num_threads(1)
+    if limit_memory:
+        _limit_memory(job.memory_mb)
+    train_dir = Path(job.folder) / "train"
+    if train_dir.exists():  # an interrupted earlier attempt: start this candidate afresh
+        shutil.rmtree(train_dir)
+    run = RunFolder.create(train_dir, {"candidate": job.key, "steps": job.steps, "seed": job.seed,
+                                       "game": job.spec.game, "victim": job.spec.victim})
+    status, error, timesteps = "ok", None, 0
+    try:
+        res = train(job.spec, job.ppo, job.steps, job.seed, run=run, checkpoint_every=job.steps + 1,
+                    reward_factory=guarded_factory(job.source, job.label, job.call_timeout_s),
+                    tb_name="candidate")
+        timesteps = res.timesteps
+        run.set_status("finished")
+    except MemoryError:
+        status, error = "failed", f"{job.label}: ran out of memory during training (limit {job.memory_mb} MB)"
+    except Exception as exc:  # noqa: BLE001 - a failed candidate, not a failed search
+        from arcs.rewards.generated import RewardCodeError, RewardRejected
+
+        status = "failed"
+        if isinstance(exc, (RewardCodeError, RewardRejected)):
+            error = str(exc)
+        else:
+            error = f"{job.label}: training failed: {type(exc).__name__}: {str(exc)[:300]}"
+            (Path(job.folder) / "error.txt").write_text(traceback.format_exc())
+    if status != "ok":
+        run.set_status("failed", error=error)
+    rows = run.metrics()
+    if rows and not timesteps:
+        timesteps = int(rows[-1]["timesteps"])
+    result = {"key": job.key, "label": job.label, "status": status, "error": error,
+              "feedback": checkpoints(rows, job.n_checkpoints, job.steps), "metrics": rows,
+              "timesteps": timesteps, "wall_s": round(time.time() - t0, 2)}
+    write_json(job.result_path, result)
+    return result

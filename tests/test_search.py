@@ -1,0 +1,146 @@
+"""The reward search end to end (tiny PPO): offline search, kill and resume, Ray, the guard in training,
+the executor's kill of a hung candidate, ``arcs attack --reward`` and the ``ar`` method."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from arcs.config import AttackConfig, PPOConfig
+from arcs.llm.offline import OfflineBackend
+from arcs.search.config import SearchConfig
+from arcs.search.executors import LocalExecutor
+from arcs.search.loop import run_search
+from arcs.search.trainer import CandidateJob, run_candidate
+from arcs.train.attacker_env import EnvSpec
+
+TINY = ["--n-envs", "2", "--n-steps", "64", "--batch-size", "64"]
+
+
+def tiny_ppo():
+    return PPOConfig(n_steps=64, batch_size=64, n_envs=2, n_epochs=1, net_arch=[16])
+
+
+class CountingOffline(OfflineBackend):
+    """The offline backend, counting which calls it is asked."""
+
+    def __init__(self):
+        self.asked = []
+
+    def generate(self, request):
+        self.asked.append(request.call_id)
+        return super().generate(request)
+
+    def evaluate(self, request):
+        self.asked.append(request.call_id)
+        return super().evaluate(request)
+
+
+def test_offline_search_killed_and_resumed(tmp_path):
+    out = tmp_path / "search"
+    cmd = [sys.executable, "-m", "arcs.cli", "search", "--game", "pass2d", "--llm", "offline", "--rounds", "2",
+           "--candidates", "2", "--steps", "768", "--seed", "3", "--workers", "2", "--out", str(out), *TINY]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    marker = out / "calls" / "r2-c1-a0" / "response.txt"  # round 2 generated, its training under way
+    t0 = time.time()
+    while not marker.exists() and proc.poll() is None and time.time() - t0 < 150:
+        time.sleep(0.2)
+    assert marker.exists(), proc.stderr.read().decode()[-2000:] if proc.poll() is not None else "too slow"
+    os.killpg(proc.pid, signal.SIGKILL)  # the search and its training processes, mid-round
+    proc.wait()
+    r1 = out / "round_1" / "candidate_0" / "result.json"
+    mtime = r1.stat().st_mtime
+    assert not (out / "selected_reward.py").exists()
+
+    backend = CountingOffline()
+    res = run_search(SearchConfig(workers=2), out, resume=True, backend=backend, log=None)
+    assert backend.asked == ["r2-eval"]  # every recorded answer was reused: no call made twice
+    assert r1.stat().st_mtime == mtime  # finished trainings kept
+    assert (out / "round_2" / "candidate_1" / "result.json").is_file()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["usage"]["calls"] == 6  # 2 x (2 generations + 1 evaluation)
+    assert [c["status"] for r in summary["rounds"] for c in r["candidates"]] == ["ok"] * 4
+    # transcripts are readable files
+    cand = out / "round_2" / "candidate_0"
+    assert (cand / "reward.py").is_file() and (cand / "feedback.md").read_text().startswith("| timesteps")
+    fb = json.loads((cand / "result.json").read_text())["feedback"]
+    assert 2 <= len(fb) <= 10 and {"win_rate", "episode_length", "total_reward", "game_reward"} <= set(fb[0])
+    assert "components" in fb[0] and "terminal" in fb[0]["components"]
+    assert "refined from" in (out / "calls" / "r2-c0-a0" / "response.txt").read_text()
+    assert "best reward so far" in (out / "calls" / "r2-c0-a0" / "prompt.md").read_text()
+    # the selected reward is a plain file the file:PATH path accepts
+    env = EnvSpec("pass2d", reward=f"file:{res.selected}").make(seed=0)
+    env.reset(seed=0)
+    _, r, *_ = env.step(env.action_space.sample())
+    assert isinstance(r, float)
+
+
+def test_ray_executor_with_a_local_instance(tmp_path):
+    pytest.importorskip("ray")
+    cfg = SearchConfig(game="pass2d", rounds=1, candidates=2, steps=256, workers=2, executor="ray", ppo=tiny_ppo())
+    res = run_search(cfg, tmp_path / "s", log=None)
+    statuses = [c["status"] for c in res.summary["rounds"][0]["candidates"]]
+    assert statuses == ["ok", "ok"]
+    assert (tmp_path / "s" / "round_1" / "candidate_1" / "train" / "metrics.jsonl").is_file()
+    import ray
+
+    assert not ray.is_initialized()  # the executor shut down the instance it started
+
+
+def job(tmp_path, body, key="r1c0", steps=2048):
+    src = ("class RewardCalculator:\n    def __init__(self):\n        self._n = 0\n\n"
+           "    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):\n"
+           "        self._n += 1\n" + textwrap.indent(body, " " * 8) + "\n"
+           "        return 0.1, {'step': 0.1}\n")
+    return CandidateJob(key, "round 1 candidate 0", src, EnvSpec("pass2d"), tiny_ppo(), steps, 0,
+                        str(tmp_path / key), call_timeout_s=0.5)
+
+
+def test_guard_stops_the_candidate_not_the_run(tmp_path):
+    res = run_candidate(job(tmp_path, "if self._n == 700:\n    raise KeyError('late')"), limit_memory=False)
+    assert res["status"] == "failed"
+    assert "compute call 700 raised KeyError" in res["error"]  # per env: 2 envs x 350 steps
+    assert res["feedback"]  # the feedback up to the failure is kept
+    assert json.loads((tmp_path / "r1c0" / "result.json").read_text())["status"] == "failed"
+
+
+def test_executor_kills_a_candidate_hung_in_c_code(tmp_path):
+    hung = job(tmp_path, "if self._n == 5:\n    x = sum(range(10 ** 11))", key="r1c0")  # no signal check
+    t0 = time.time()
+    res = LocalExecutor(workers=1).run([hung], timeout_s=10)
+    assert res[0]["status"] == "failed" and "wall-clock limit of 10 s" in res[0]["error"]
+    assert json.loads(hung.result_path.read_text())["status"] == "failed"
+    assert time.time() - t0 < 40
+
+
+def test_attack_with_a_refused_reward_file_exits_2_with_one_line(tmp_path, capsys):
+    from arcs.cli import main
+
+    bad = tmp_path / "bad.py"
+    bad.write_text("import os\nclass RewardCalculator:\n    def compute(self, *a):\n        return 0.0, {}\n")
+    assert main(["attack", "--game", "pass2d", "--reward", str(bad), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "import of 'os'" in err and str(bad) in err
+    nan = tmp_path / "nan.py"
+    nan.write_text("class RewardCalculator:\n    def compute(self, *a):\n        return float('nan'), {}\n")
+    assert main(["attack", "--game", "pass2d", "--reward", str(nan), "--out", str(tmp_path / "run")]) == 2
+    assert "not finite" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+def test_ar_method_searches_then_trains(tmp_path):
+    from arcs.methods.attack import run_attack
+
+    cfg = AttackConfig(game="pass2d", method="ar", steps=512, eval_episodes=4, ppo=tiny_ppo(),
+                       extra={"rounds": 1, "candidates": 2, "search_steps": 256, "workers": 2})
+    folder, ev = run_attack(cfg, tmp_path / "ar")
+    assert Path(ev["reward_file"]).name == "selected_reward.py"
+    assert ev["search"]["key"] in ("r1c0", "r1c1")
+    assert (folder.path / "attacker.zip").is_file() and (folder.path / "eval.json").is_file()
+    assert ev["results"]["attacker"]["episodes"] == 4
