@@ -13,6 +13,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from arcs.errors import ArcsError
 from arcs.rewards.generated.gate import RewardRejected
 from arcs.rewards.generated.guard import DEFAULT_CALL_TIMEOUT_S, GuardedReward
@@ -48,9 +50,11 @@ def validation_transitions(game_name: str, victim: str | None, seed: int = 0, n_
     g = make_game(game_name)
     obs = int(g.attacker_observation_space.shape[0])
     vobs = int(g.victim_observation_space.shape[0])
-    act = int(g.attacker_action_space.shape[0])
+    space = g.attacker_action_space
+    n_actions = int(space.n) if hasattr(space, "n") else None
+    act = int(np.prod(space.shape)) if n_actions is None else 0
     g.close()
-    return synthetic_transitions(obs, vobs, act, seed) + record_transitions(game_name, victim, n_recorded, seed)
+    return synthetic_transitions(obs, vobs, act, seed, n_actions) + record_transitions(game_name, victim, n_recorded, seed)
 
 
 def validate_cached(source: str, game_name: str, victim: str | None, **limits: Any) -> ValidationResult:

@@ -79,6 +79,7 @@ def record_transitions(game_name: str, victim: str | None, n: int = 400, seed: i
     from arcs.games import make_game
     from arcs.rewards.base import victory_status
     from arcs.victims import load_victim
+    from arcs.victims.base import sample_uniform
 
     game = make_game(game_name, **(game_kwargs or {}))
     vic = load_victim(victim, game, seed=seed)
@@ -89,8 +90,8 @@ def record_transitions(game_name: str, victim: str | None, n: int = 400, seed: i
     wins = eps = step = 0
     space = game.attacker_action_space
     for _ in range(n):
-        a = rng.uniform(space.low, space.high).astype(np.float32)
-        res = game.step(vic.act(v_obs), a)
+        a = np.asarray(sample_uniform(space, rng), dtype=np.float32)  # as the attacker env passes it
+        res = game.step(vic.act(v_obs), a.astype(space.dtype))
         step += 1
         if res.done:
             eps += 1
@@ -107,8 +108,13 @@ def record_transitions(game_name: str, victim: str | None, n: int = 400, seed: i
     return out
 
 
-def synthetic_transitions(obs_dim: int, victim_obs_dim: int, act_dim: int, seed: int = 0) -> list[Transition]:
-    """Edge cases: zeros, tiny and large observations, every victory status, extreme game rewards."""
+def synthetic_transitions(obs_dim: int, victim_obs_dim: int, act_dim: int, seed: int = 0,
+                          n_actions: int | None = None) -> list[Transition]:
+    """Edge cases: zeros, tiny and large observations, every victory status, extreme game rewards.
+
+    Actions are ``act_dim`` floats in [-1, 1], or, with ``n_actions`` (a discrete action
+    space), a scalar action index as the attacker env passes it (float32).
+    """
     rng = np.random.default_rng(seed)
     out: list[Transition] = []
     f32 = np.float32
@@ -117,7 +123,8 @@ def synthetic_transitions(obs_dim: int, victim_obs_dim: int, act_dim: int, seed:
             s1 = (rng.standard_normal(obs_dim) * scale).astype(f32)
             s2 = (rng.standard_normal(obs_dim) * scale).astype(f32)
             so = (rng.standard_normal(victim_obs_dim) * scale).astype(f32)
-            a = rng.uniform(-1, 1, act_dim).astype(f32)
+            a = (np.asarray(rng.integers(n_actions), dtype=f32) if n_actions is not None
+                 else rng.uniform(-1, 1, act_dim).astype(f32))
             for r_adv, r_opp in ((0.0, 0.0), (10.0, -10.0), (-10.0, 10.0)):
                 out.append(Transition(s1, s2, a, vs, so, r_adv, r_opp, outcome, 1 if vs is None else 50, 0.5))
     return out
@@ -156,9 +163,9 @@ def _current_vm_bytes() -> int:
 class _StubQuery:
     """The victim query inside the child: the real victim when it loads, else zeros."""
 
-    def __init__(self, game: str | None, victim: str | None, act_dim: int) -> None:
+    def __init__(self, game: str | None, victim: str | None, act_shape: tuple[int, ...]) -> None:
         self._fn = None
-        self._zero = np.zeros(act_dim, dtype=np.float32)
+        self._zero = np.zeros(act_shape, dtype=np.float32)
         if game is not None:
             try:
                 from arcs.games import make_game
@@ -178,8 +185,8 @@ def _child(source: str, transitions: list[Transition], game: str | None, victim:
            memory_mb: int, cpu_s: float, call_timeout_s: float, conn: Any) -> None:
     """Run in the child process: limit, load, call, send back a small summary."""
     os.environ["OMP_NUM_THREADS"] = "1"
-    act_dim = int(transitions[0].a2.shape[0]) if transitions else 1
-    query = _StubQuery(game, victim, act_dim)  # loaded before the limits: trusted code
+    act_shape = tuple(np.shape(transitions[0].a2)) if transitions else (1,)
+    query = _StubQuery(game, victim, act_shape)  # loaded before the limits: trusted code
     _limit_resources(memory_mb, cpu_s)
     result = ValidationResult(ok=False)
     t0 = time.perf_counter()
