@@ -41,7 +41,9 @@ CASES = [
     ("highway-merge", "baseline2cs"),
     *[("you-shall-not-pass", m) for m in ("ar", "arcs", "baseline2cs")],
     ("kick-and-defend", "baseline1cs"),
+    ("kick-and-defend", "arcs"),
     ("sumo-humans", "baseline2cs"),
+    ("sumo-humans", "arcs"),
     ("sumo2d", "ar"),
 ]
 
