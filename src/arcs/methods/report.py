@@ -28,7 +28,8 @@ def plot_learning_curves(folder: RunFolder, phases: list[tuple[str, Path, int]],
     ax.set_ylabel("training success rate (per rollout)")
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
-    ax.legend()
+    if ax.get_legend_handles_labels()[0]:  # tiny runs may have no finished episode to plot
+        ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
