@@ -6,15 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-
-def _positive(text: str) -> int:
-    try:
-        v = int(float(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
-    return v
+from arcs.cli import _positive
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
