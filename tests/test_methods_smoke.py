@@ -36,6 +36,21 @@ def _shared_zoo() -> Path | None:
     return d.resolve() if (d / "SHA256SUMS").is_file() else None
 
 
+MUJOCO_GAMES = ("you-shall-not-pass", "kick-and-defend", "sumo-humans")
+
+
+def _require(game: str, monkeypatch) -> None:
+    """Skip unless the game's family is installed (and, for MuJoCo, the zoo victims are at hand)."""
+    if game.startswith("highway"):
+        pytest.importorskip("highway_env")
+    elif game in MUJOCO_GAMES:
+        pytest.importorskip("mujoco")
+        zoo = _shared_zoo()
+        if zoo is None:
+            pytest.skip("the MuJoCo games' zoo victims are not available (no ../shared/zoo)")
+        monkeypatch.setenv("ARCS_ZOO_DIR", str(zoo))
+
+
 CASES = [
     *[(g, m) for g in ("highway-merge", "highway-exit", "highway-cutin") for m in ("ar", "arcs", "baseline1cs")],
     ("highway-merge", "baseline2cs"),
@@ -50,17 +65,10 @@ CASES = [
 
 @pytest.mark.parametrize("game,method", CASES)
 def test_method_runs_on_game(tmp_path, monkeypatch, game, method):
-    if game.startswith("highway"):
-        pytest.importorskip("highway_env")
-    if game in ("you-shall-not-pass", "kick-and-defend", "sumo-humans"):
-        pytest.importorskip("mujoco")
-        zoo = _shared_zoo()
-        if zoo is None:
-            pytest.skip("the MuJoCo games' zoo victims are not available (no ../shared/zoo)")
-        monkeypatch.setenv("ARCS_ZOO_DIR", str(zoo))
+    _require(game, monkeypatch)
     cfg = tmp_path / "tiny.yaml"
     # a search candidate needs at least one finished episode for feedback (MuJoCo episodes: <= 500 steps)
-    search_steps = 1100 if game in ("you-shall-not-pass", "kick-and-defend", "sumo-humans") else 128
+    search_steps = 1100 if game in MUJOCO_GAMES else 128
     cfg.write_text(TINY_CONFIG.replace("SEARCH_STEPS", str(search_steps)))
     out = tmp_path / "run"
     assert main(["attack", "--game", game, "--method", method, "--steps", "64", "--config", str(cfg),
@@ -76,14 +84,7 @@ def test_method_runs_on_game(tmp_path, monkeypatch, game, method):
 
 @pytest.mark.parametrize("game", ["highway-cutin", "you-shall-not-pass"])
 def test_critical_runs_on_game(tmp_path, monkeypatch, game):
-    if game.startswith("highway"):
-        pytest.importorskip("highway_env")
-    else:
-        pytest.importorskip("mujoco")
-        zoo = _shared_zoo()
-        if zoo is None:
-            pytest.skip("no ../shared/zoo")
-        monkeypatch.setenv("ARCS_ZOO_DIR", str(zoo))
+    _require(game, monkeypatch)
     out = tmp_path / "crit"
     assert main(["critical", "--game", game, "--steps", "64", "--n-envs", "1", "--n-steps", "64",
                  "--batch-size", "64", "--episodes", "2", "--out", str(out)]) == 0

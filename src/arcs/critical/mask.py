@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -24,12 +25,13 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from arcs.config import PPOConfig
 from arcs.critical.lagrangian import DualState, dg_dn
 from arcs.games.base import Outcome
 from arcs.train.attacker_env import EnvSpec
+from arcs.train.ppo import new_model, normalise
 from arcs.victims import load_victim
 from arcs.victims.base import sample_uniform
 
@@ -205,12 +207,9 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, steps: int, duals: DualS
     expected_len = float(game.max_steps)
     envs = DummyVecEnv([lambda i=i: MaskEnv(spec, attacker, include_dense, seed=seed * 1000 + i)
                         for i in range(ppo.n_envs)])
+    venv = normalise(envs, ppo)  # the attacker's PPO settings, normalisation included
     if previous is None:
-        venv = VecNormalize(envs, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=ppo.gamma)
-        model = PPO("MlpPolicy", venv, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps,
-                    batch_size=ppo.batch_size, n_epochs=ppo.n_epochs, gamma=ppo.gamma, gae_lambda=ppo.gae_lambda,
-                    clip_range=ppo.clip_range, ent_coef=ppo.ent_coef, policy_kwargs={"net_arch": list(ppo.net_arch)},
-                    seed=seed, device="cpu", verbose=0, tensorboard_log=tensorboard)
+        model = new_model(venv, ppo, seed, Path(tensorboard) if tensorboard else None)
         # Start near the middle of [C2, C1] perturbations per episode instead of perturbing half the steps.
         p0 = init_perturb_prob if init_perturb_prob is not None else \
             float(np.clip(0.5 * (duals.c1 + duals.c2) / expected_len, 0.005, 0.5))
@@ -219,7 +218,6 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, steps: int, duals: DualS
         mean_n0 = p0 * expected_len
     else:
         old = previous.policy
-        venv = VecNormalize(envs, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=ppo.gamma)
         if old.obs_rms is not None:
             venv.obs_rms = old.obs_rms
         model = old.model
