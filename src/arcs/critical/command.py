@@ -18,7 +18,7 @@ from arcs.train.ppo import load_attacker
 def run_critical(cfg: AttackConfig, out: Path, attacker: Path | None, episodes: int,
                  c1: int | None = None, c2: int | None = None) -> dict[str, Any]:
     """Train pi_M for ``cfg.steps`` against ``attacker`` (zero attacker if None); validate over ``episodes``."""
-    from arcs.methods.report import plot_mask
+    from arcs.reports.plots import plot_mask
 
     spec = EnvSpec(cfg.game, cfg.victim, "game", cfg.victim_stochastic)
     game = spec.make_game()

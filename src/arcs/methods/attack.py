@@ -24,7 +24,7 @@ def check_config(cfg: AttackConfig) -> None:
     """Fail fast, before any training, on unknown names, unreadable victims and bad values."""
     cfg.validate()
     GAMES.entry(cfg.game)
-    METHODS.entry(cfg.method)
+    METHODS.get(cfg.method).settings(cfg)  # unknown or bad method settings fail here, before training
     game = make_game(cfg.game)
     load_victim(cfg.victim, game)  # raises a clear error for a bad victim
     if cfg.victim is None:

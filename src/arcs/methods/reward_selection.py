@@ -1,0 +1,44 @@
+"""Module 1 as a method step: run (or resume) the reward search and return the selected reward file.
+
+``ar`` and ``arcs`` both start here; the search lives in ``RUN/search``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from arcs.config import AttackConfig
+from arcs.errors import ArcsError
+from arcs.methods.settings import SearchSettings
+from arcs.runs.folder import RunFolder
+from arcs.search.config import SearchConfig
+
+
+def search_config(cfg: AttackConfig, settings: SearchSettings) -> SearchConfig:
+    """The reward search's configuration for an attack run (budgets resolved from ``cfg.steps``)."""
+    from arcs.llm.registry import LLMSettings
+
+    s = settings.resolve(cfg)
+    try:
+        llm_settings = LLMSettings(**s.llm_settings)
+    except TypeError as exc:
+        raise ArcsError(f"bad extra.llm_settings in the config: {exc}") from None
+    assert s.search_steps is not None
+    return SearchConfig(game=cfg.game, victim=cfg.victim, llm=s.llm, rounds=s.rounds, candidates=s.candidates,
+                        steps=s.search_steps, seed=cfg.seed, workers=s.workers, executor=s.executor,
+                        ray_address=s.ray_address, victim_stochastic=cfg.victim_stochastic, ppo=cfg.ppo,
+                        llm_settings=llm_settings)
+
+
+def select_reward(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: SearchSettings) -> Path:
+    """Run (or resume) the reward search into ``folder/search``; the selected reward file."""
+    from arcs.search.loop import run_search
+
+    out = folder.path / "search"
+    selected = out / "selected_reward.py"
+    if selected.is_file() and (out / "summary.json").is_file():
+        return selected
+    scfg = search_config(cfg, settings)
+    scfg.validate()
+    again = resume and (out / "search.json").is_file()
+    return run_search(scfg, out, resume=again).selected
