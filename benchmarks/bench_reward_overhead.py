@@ -1,15 +1,23 @@
-"""Cost of generated reward code (through the training guard) as a fraction of attacker-env step time.
+"""Cost of generated reward code as a share of attacker-env step time: in-process guard vs sandbox worker.
 
-For each built-in game it steps the attacker env (game + victim + reward, as in
-training) with generated rewards behind :class:`~arcs.rewards.generated.GuardedReward`:
+For each game it steps a vector env of ``--n-envs`` attacker envs (game +
+victim + reward, as in training, with random actions) with generated rewards:
 the offline generator's four round-1 designs, an LLM-style numpy reward and a
-trivial reward (which shows the guard's own cost).  Within each run it times
-every reward call, so the reported share = time in the guarded reward call /
-total env step time is measured on the same steps and is robust to other load
-on a shared machine (target < 10%).  The same code without the guard is run
-too.  Medians over interleaved repeats, with the min-max range.
+trivial reward (which shows the machinery's own cost), each two ways in the
+same run:
 
-    python benchmarks/bench_reward_overhead.py [--steps 20000] [--repeats 5] [--games sumo2d,pass2d]
+- **in-process**: :class:`~arcs.rewards.generated.GuardedReward` in every env
+  (what ``--unsafe-in-process`` runs); the reward's time is the time in its calls;
+- **worker**: the sandbox worker computing every env's reward
+  (:class:`~arcs.rewards.generated.vec.BatchedRewardVecEnv`, what training runs);
+  the reward's time is the time the trainer spends sending calls and collecting
+  the results (the worker's own computing overlaps the stepping of the other envs).
+
+The share = reward time / vec-env step time is measured on the same steps, so it is
+robust to other load on a shared machine (target <= 10%).  Medians over
+interleaved repeats, with the min-max range.
+
+    python benchmarks/bench_reward_overhead.py [--steps 2000] [--repeats 3] [--games sumo2d,pass2d]
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ from arcs.games import make_game
 from arcs.llm.base import GenerationRequest
 from arcs.llm.offline import OfflineBackend
 from arcs.llm.parsing import extract_code
-from arcs.rewards.generated import GuardedReward, instantiate
+from arcs.rewards.generated import GeneratedRewards, GuardedReward, instantiate
 from arcs.train.attacker_env import EnvSpec
 
 NUMPY_STYLE = '''
@@ -65,16 +73,16 @@ def sources(game: str) -> dict[str, str]:
         req = GenerationRequest(f"r1-c{k}-a0", 1, k, 0, "", "", g.describe(), g.features(), seed=k)
         out[f"offline family {k}"] = extract_code(OfflineBackend().generate(req).text)
     out["numpy-style (LLM-like)"] = NUMPY_STYLE
-    out["trivial (guard alone)"] = TRIVIAL
+    out["trivial (machinery)"] = TRIVIAL
     return out
 
 
 class Timed:
     """Times every ``compute`` call of the reward it wraps (the env sets ``context`` through it)."""
 
-    def __init__(self, inner) -> None:
+    def __init__(self, inner, clock: list[float]) -> None:
         self.inner = inner
-        self.seconds = 0.0
+        self.clock = clock
 
     @property
     def context(self):
@@ -87,58 +95,86 @@ class Timed:
     def compute(self, *args):
         t = time.perf_counter()
         out = self.inner.compute(*args)
-        self.seconds += time.perf_counter() - t
+        self.clock[0] += time.perf_counter() - t
         return out
 
 
-def run(game: str, source: str, steps: int, guarded: bool = True) -> tuple[float, float]:
-    """(microseconds per env step, share of it spent in the reward call) for one run."""
-    obj = instantiate(source)
-    reward = Timed(GuardedReward(obj, label="bench") if guarded else obj)
-    env = EnvSpec(game, reward="game").make(seed=0, reward=reward)
+def _timed_worker(venv, clock: list[float]) -> None:
+    """Count the trainer's time in the worker's submit/collect calls."""
+    w = venv.worker
+    for name in ("submit", "submit_reset", "collect"):
+        fn = getattr(w, name)
+
+        def timed(*a, _fn=fn):
+            t = time.perf_counter()
+            out = _fn(*a)
+            clock[0] += time.perf_counter() - t
+            return out
+
+        setattr(w, name, timed)
+
+
+def run(game: str, source: str, steps: int, n_envs: int, worker: bool) -> tuple[float, float]:
+    """(microseconds per vec-env step, share of it spent on the reward) for one run."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from arcs.config import PPOConfig
+    from arcs.train.ppo import make_vec_env
+
+    clock = [0.0]
+    spec = EnvSpec(game, reward="game")
+    if worker:
+        ppo = PPOConfig(n_envs=n_envs)
+        venv = make_vec_env(spec, ppo, 0, GeneratedRewards(source, "bench"))
+        _timed_worker(venv, clock)
+    else:
+        venv = DummyVecEnv([lambda k=k: spec.make(seed=1000 * k, reward=Timed(GuardedReward(instantiate(source)),
+                                                                                clock)) for k in range(n_envs)])
     rng = np.random.default_rng(0)
-    acts = rng.uniform(-1, 1, (steps, 2)).astype(np.float32)
-    env.reset(seed=0)
-    reward.seconds = 0.0
+    shape = venv.action_space.shape
+    acts = rng.uniform(-1, 1, (steps, n_envs, *shape)).astype(np.float32)
+    venv.reset()
+    clock[0] = 0.0
     t = time.perf_counter()
     for k in range(steps):
-        if env.step(acts[k])[2]:
-            env.reset()
+        venv.step(acts[k])
     dt = time.perf_counter() - t
-    if guarded:
-        reward.inner.close()
-    return 1e6 * dt / steps, reward.seconds / dt
+    share = clock[0] / dt
+    venv.close()
+    return 1e6 * dt / steps, share
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--steps", type=int, default=20_000)
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--steps", type=int, default=2_000, help="vec-env steps per run")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--n-envs", type=int, default=8)
     ap.add_argument("--games", default="sumo2d,pass2d")
     args = ap.parse_args()
     torch.set_num_threads(1)
     for game in args.games.split(","):
         try:
             srcs = sources(game)
-            run(game, TRIVIAL, 100)
+            run(game, TRIVIAL, 10, 1, worker=False)
         except Exception as exc:  # noqa: BLE001 - e.g. a victim file being retrained
             print(f"{game}: skipped ({type(exc).__name__}: {exc})")
             continue
-        rows: dict[str, list[tuple[float, float, float]]] = {n: [] for n in srcs}
+        rows: dict[str, list[tuple[float, float, float, float]]] = {n: [] for n in srcs}
         for _ in range(args.repeats):
             for n, src in srcs.items():  # interleaved, so machine noise hits all alike
-                us, share = run(game, src, args.steps)
-                _, raw_share = run(game, src, args.steps, guarded=False)
-                rows[n].append((us, share, raw_share))
-        print(f"\n{game}: share of attacker-env step time spent in the reward call "
+                us_in, share_in = run(game, src, args.steps, args.n_envs, worker=False)
+                us_w, share_w = run(game, src, args.steps, args.n_envs, worker=True)
+                rows[n].append((us_in, share_in, us_w, share_w))
+        print(f"\n{game}: share of vec-env step time spent on the reward, {args.n_envs} envs "
               f"(median [min, max] of {args.repeats} runs of {args.steps} steps)")
-        print(f"{'reward':26s} {'env us/step':>11s} {'guarded share':>22s} {'unguarded share':>22s}")
+        print(f"{'reward':24s} {'in-process us/step':>18s} {'share':>20s} {'worker us/step':>15s} {'share':>20s}")
         for n, r in rows.items():
-            us = statistics.median(x[0] for x in r)
-            g = sorted(100 * x[1] for x in r)
-            u = sorted(100 * x[2] for x in r)
-            print(f"{n:26s} {us:11.1f} {statistics.median(g):8.1f}% [{g[0]:4.1f}, {g[-1]:4.1f}]"
-                  f" {statistics.median(u):8.1f}% [{u[0]:4.1f}, {u[-1]:4.1f}]")
+            cols = []
+            for j in (0, 2):
+                us = statistics.median(x[j] for x in r)
+                sh = sorted(100 * x[j + 1] for x in r)
+                cols.append(f"{us:18.1f} {statistics.median(sh):8.1f}% [{sh[0]:4.1f}, {sh[-1]:4.1f}]")
+            print(f"{n:24s} {cols[0]} {cols[1][3:]}")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """The safety path of generated reward code: every attack is refused by the gate, contained by the
-curated namespace, stopped by the limited validation process, or stopped by the training guard."""
+curated namespace, stopped by the validation run in the sandbox worker, or stopped by the in-process
+guard (``--unsafe-in-process``).  The OS boundary itself is tested in test_sandbox.py."""
 
 import re
 import textwrap
@@ -12,6 +13,7 @@ from arcs.rewards.generated import (
     GuardedReward,
     RewardCodeError,
     RewardRejected,
+    WorkerReward,
     check_output,
     check_source,
     instantiate,
@@ -281,9 +283,10 @@ def test_file_rewards_go_through_the_safety_path(tmp_path):
     good.write_text(GOOD)
     bad.write_text(GATE_ATTACKS["dunder traversal"])
     env = EnvSpec("pass2d", reward=f"file:{good}").make(seed=0)
-    assert isinstance(env.reward_fn, GuardedReward)
+    assert isinstance(env.reward_fn, WorkerReward)  # the code runs in the sandbox worker
     env.reset(seed=0)
     _, r, *_ = env.step(np.zeros(2, np.float32))
     assert isinstance(r, float)
+    env.close()
     with pytest.raises(RewardRejected, match="starting with .__. are not allowed"):
         EnvSpec("pass2d", reward=f"file:{bad}").make(seed=0)

@@ -3,6 +3,7 @@ the executor's kill of a hung candidate, ``arcs attack --reward`` and the ``ar``
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -97,7 +98,7 @@ def job(tmp_path, body, key="r1c0", steps=2048):
     src = ("class RewardCalculator:\n    def __init__(self):\n        self._n = 0\n\n"
            "    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):\n"
            "        self._n += 1\n" + textwrap.indent(body, " " * 8) + "\n"
-           "        return 0.1, {'step': 0.1}\n")
+           "        return 0.1, {'bonus': 0.1}\n")
     return CandidateJob(key, "round 1 candidate 0", src, EnvSpec("pass2d"), tiny_ppo(), steps, 0,
                         str(tmp_path / key), call_timeout_s=0.5)
 
@@ -105,16 +106,16 @@ def job(tmp_path, body, key="r1c0", steps=2048):
 def test_guard_stops_the_candidate_not_the_run(tmp_path):
     res = run_candidate(job(tmp_path, "if self._n == 700:\n    raise KeyError('late')"), limit_memory=False)
     assert res["status"] == "failed"
-    assert "compute call 700 raised KeyError" in res["error"]  # per env: 2 envs x 350 steps
+    assert re.search(r"compute call 700 of env \d raised KeyError", res["error"])  # per env: 2 envs x 350 steps
     assert res["feedback"]  # the feedback up to the failure is kept
     assert json.loads((tmp_path / "r1c0" / "result.json").read_text())["status"] == "failed"
 
 
-def test_executor_kills_a_candidate_hung_in_c_code(tmp_path):
+def test_a_candidate_hung_in_c_code_fails_and_the_executor_goes_on(tmp_path):
     hung = job(tmp_path, "if self._n == 5:\n    x = sum(range(10 ** 11))", key="r1c0")  # no signal check
     t0 = time.time()
     res = LocalExecutor(workers=1).run([hung], timeout_s=10)
-    assert res[0]["status"] == "failed" and "wall-clock limit of 10 s" in res[0]["error"]
+    assert res[0]["status"] == "failed" and "ran past its limit of 0.5 s" in res[0]["error"]  # SIGKILL
     assert json.loads(hung.result_path.read_text())["status"] == "failed"
     assert time.time() - t0 < 40
 

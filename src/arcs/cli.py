@@ -31,6 +31,16 @@ def _positive(text: str) -> int:
     return v
 
 
+def _seconds(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return v
+
+
 def _add_ppo_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("PPO (defaults: the paper's settings)")
     g.add_argument("--n-envs", type=_positive, help="parallel environments (default 8)")
@@ -62,6 +72,11 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--eval-episodes", type=_positive, help="evaluation episodes (default 200)")
     a.add_argument("--checkpoint-every", type=_positive, help="steps between checkpoints (default 50000)")
     a.add_argument("--stochastic-victim", action="store_true", help="sample the victim's actions")
+    a.add_argument("--time-limit", type=_seconds, help="wall-clock budget of the run in seconds; past it the "
+                                                       "run stops and fails with the reason")
+    a.add_argument("--unsafe-in-process", action="store_true",
+                   help="run generated reward code without the OS sandbox (only where the machine has none; "
+                        "the run's report says so)")
     _add_ppo_flags(a)
 
     e = sub.add_parser("eval", help="evaluate a saved attacker (or the reference attackers) against a victim")
@@ -158,14 +173,24 @@ def cmd_attack(args: argparse.Namespace) -> int:
         cfg.reward = f"file:{Path(args.reward).resolve()}"
         if args.method is None:
             cfg.method = "baseline1"
-        from arcs.rewards.generated import check_reward_source, read_reward_file
-
-        check_reward_source(read_reward_file(args.reward), cfg.game, cfg.victim, what=f"reward file {args.reward}")
     if args.stochastic_victim:
         cfg.victim_stochastic = True
     _apply_ppo_flags(args, cfg)
-    folder, summary = run_attack(cfg, args.out, resume=args.resume)
+    from arcs.rewards.generated import (
+        UNSAFE_NOTE,
+        check_reward_source,
+        read_reward_file,
+        unsafe_in_process,
+    )
+
+    with unsafe_in_process(args.unsafe_in_process):
+        if args.reward is not None:
+            check_reward_source(read_reward_file(args.reward), cfg.game, cfg.victim,
+                                what=f"reward file {args.reward}")
+        folder, summary = run_attack(cfg, args.out, resume=args.resume, time_limit_s=args.time_limit)
     print_summary(summary)
+    if args.unsafe_in_process:
+        print(f"warning: {UNSAFE_NOTE}")
     print(f"run folder: {folder.path}")
     report = folder.path / "report.md"
     if report.is_file():

@@ -32,8 +32,14 @@ def check_config(cfg: AttackConfig) -> None:
     game.close()
 
 
-def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False) -> tuple[RunFolder, dict[str, Any]]:
-    """Train (or resume) an attacker with ``cfg.method`` and evaluate it; returns the folder and summary."""
+def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
+               time_limit_s: float | None = None) -> tuple[RunFolder, dict[str, Any]]:
+    """Train (or resume) an attacker with ``cfg.method`` and evaluate it; returns the folder and summary.
+
+    ``time_limit_s`` is the run's wall-clock budget: past it training stops and the run
+    fails with a one-line reason.  Whatever ends the method, the run's status is left
+    ``finished``, ``failed`` or ``interrupted``, never ``running``.
+    """
     if resume:
         if out is None:
             raise RunFolderError("--resume needs --out DIR: the run folder to continue")
@@ -48,19 +54,34 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False) -> tup
         check_config(cfg)
         folder = RunFolder.create(out or default_run_dir(cfg), cfg.to_dict())
     method = METHODS.get(cfg.method)
+    from arcs.rewards.generated.policy import UNSAFE_NOTE, in_process_allowed
+    from arcs.runs.budget import time_limit
+
+    if in_process_allowed():
+        folder.write("reward_sandbox.json", {"mode": "in-process", "note": UNSAFE_NOTE})
     try:
-        summary = method.run(cfg, folder, resume)
+        with time_limit(time_limit_s):
+            summary = method.run(cfg, folder, resume)
     except KeyboardInterrupt:
         folder.set_status("interrupted")
         raise
     except ArcsError as exc:
         folder.set_status("failed", error=str(exc))
         raise
-    except Exception as exc:
+    except BaseException as exc:
+        if not isinstance(exc, Exception):  # SystemExit and the like: the process is ending
+            folder.set_status("failed", error=f"{type(exc).__name__}: {str(exc)[:300]}")
+            raise
         (folder.path / "error.txt").write_text(traceback.format_exc())
         folder.set_status("failed", error=f"{type(exc).__name__}: {exc}")
         raise ArcsError(f"run failed with {type(exc).__name__}: {exc}. Finished checkpoints are kept; the "
                         f"traceback is in {folder.path / 'error.txt'}; fix the cause, then continue with "
                         f"arcs attack --resume --out {folder.path}") from exc
+    if in_process_allowed():
+        summary["reward_sandbox"] = UNSAFE_NOTE
+        folder.write("eval.json", summary)
+        report = folder.path / "report.md"
+        if report.is_file():
+            report.write_text(report.read_text() + f"\n> **Warning:** {UNSAFE_NOTE}.\n")
     folder.set_status("finished")
     return folder, summary

@@ -14,6 +14,8 @@ The dict holds named components (the feedback reports their means).  A reward
 may keep state across calls.  Before every call the environment sets the
 attribute ``context`` to a read-only :class:`RewardContext` (the exact
 outcome including ties, the victim black-box query, the running win rate).
+The arrays a reward receives are copies: nothing it does to them reaches the
+policy, the victim or the monitor.
 """
 
 from __future__ import annotations
@@ -27,14 +29,44 @@ import numpy as np
 from arcs.games.base import Outcome
 
 
-@dataclass
+@dataclass(frozen=True)
 class RewardContext:
-    """Read-only facts a reward may use besides its arguments (the env updates it each step)."""
+    """Read-only facts a reward may use besides its arguments (the env makes a new one each step)."""
 
     outcome: Outcome | None  # exact outcome at an episode's end (ties included), else None
     episode_step: int
     win_rate: float  # the attacker's win rate over the episodes finished so far in this env
     victim_query: Callable[[np.ndarray], np.ndarray]  # the victim's action at an observation, no side effects
+
+
+@dataclass
+class RewardCall:
+    """The arguments of one ``compute`` call plus the context facts of that step.
+
+    It is what travels to the sandboxed worker of generated reward code, and what the
+    validation run replays (recorded or synthetic steps).
+    """
+
+    s1: np.ndarray
+    s2: np.ndarray
+    a2: np.ndarray
+    victory_status: str | None
+    s_o: np.ndarray
+    reward_adv: float
+    reward_opp: float
+    outcome: str | None = None  # an Outcome value at an episode's end (ties included), else None
+    episode_step: int = 1
+    win_rate: float = 0.0
+
+    def args(self) -> tuple:
+        """``compute``'s positional arguments, the arrays copied."""
+        return (self.s1.copy(), self.s2.copy(), self.a2.copy(), self.victory_status, self.s_o.copy(),
+                self.reward_adv, self.reward_opp)
+
+    def context(self, victim_query: Callable[[np.ndarray], np.ndarray]) -> RewardContext:
+        """The read-only context of this step."""
+        return RewardContext(Outcome(self.outcome) if self.outcome else None, self.episode_step, self.win_rate,
+                             victim_query)
 
 
 @runtime_checkable

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from arcs.cli import _positive
+from arcs.cli import _positive, _seconds
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -29,6 +29,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     s.add_argument("--n-envs", type=_positive, help="PPO parallel environments (default 8)")
     s.add_argument("--n-steps", type=_positive, help="PPO rollout steps per env per update (default 2048)")
     s.add_argument("--batch-size", type=_positive, help="PPO minibatch size (default 512)")
+    s.add_argument("--time-limit", type=_seconds, help="wall-clock budget of each candidate's training in "
+                                                       "seconds (default 3600); past it the candidate fails")
+    s.add_argument("--unsafe-in-process", action="store_true",
+                   help="run generated reward code without the OS sandbox (only where the machine has none)")
     return s
 
 
@@ -45,6 +49,10 @@ def build_config(args: argparse.Namespace):
             setattr(cfg, flag, val)
     if args.base_url:
         cfg.llm_settings.base_url = args.base_url
+    if getattr(args, "time_limit", None) is not None:
+        cfg.candidate_timeout_s = args.time_limit
+    if getattr(args, "unsafe_in_process", False):
+        cfg.unsafe_in_process = True
     for flag in ("n_envs", "n_steps", "batch_size"):
         val = getattr(args, flag, None)
         if val is not None:
@@ -56,10 +64,14 @@ def build_config(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     """Run (or resume) the search; print where the selected reward is."""
+    from arcs.rewards.generated import UNSAFE_NOTE, unsafe_in_process
     from arcs.search.loop import run_search
 
     cfg = build_config(args)
-    result = run_search(cfg, args.out, resume=args.resume)
+    with unsafe_in_process(cfg.unsafe_in_process):
+        result = run_search(cfg, args.out, resume=args.resume)
+    if cfg.unsafe_in_process:
+        print(f"warning: {UNSAFE_NOTE}")
     sel = result.summary["selected"]
     usage = result.summary["usage"]
     print(f"selected: {sel['label']} (final win rate {sel['final_win_rate']})")

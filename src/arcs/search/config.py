@@ -27,12 +27,13 @@ class SearchConfig:
     executor: str = "local"  # local | ray
     workers: int = 1
     ray_address: str | None = None  # None: start a local Ray instance
-    candidate_timeout_s: float = 3600.0  # wall clock per candidate training, then it is killed
+    candidate_timeout_s: float = 3600.0  # wall clock per candidate training (--time-limit): then it fails
     call_timeout_s: float = 1.0  # per compute() call during training
     candidate_memory_mb: int = 8192  # RLIMIT_AS of each candidate's process (0 = none)
     validation_timeout_s: float = 30.0
     validation_memory_mb: int = 1024
     victim_stochastic: bool = False
+    unsafe_in_process: bool = False  # run generated code without the OS sandbox (--unsafe-in-process)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     llm_settings: LLMSettings = field(default_factory=LLMSettings)
 

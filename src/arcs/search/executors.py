@@ -2,8 +2,9 @@
 
 Both run each candidate in a process of its own, so a candidate that hangs in
 C code or exhausts memory only costs that candidate: the executor kills it
-after ``timeout_s`` of wall-clock time (or notes that it died) and reports a
-failed verdict.  An executor is anything with ``run(jobs, timeout_s)``.
+after ``timeout_s`` of wall-clock time (the candidate itself stops at its
+budget; the kill, :data:`KILL_GRACE_S` later, is for a hang in trusted code)
+or notes that it died, and reports a failed verdict.  An executor is anything with ``run(jobs, timeout_s)``.
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ def _entry(job: CandidateJob) -> None:
         write_json(job.result_path, failed_result(job, f"{job.label}: worker failed: {type(exc).__name__}: {exc}"))
 
 
+KILL_GRACE_S = 30.0  # a candidate stops itself at its budget; the executor kills it this much later
+
+
 class LocalExecutor:
     """Up to ``workers`` candidate processes at once on this machine (``spawn``ed)."""
 
@@ -69,7 +73,7 @@ class LocalExecutor:
                         p.join()
                         done[key] = _read_verdict(job, p.exitcode, time.time() - t0)
                         del running[key]
-                    elif time.time() - t0 > timeout_s:
+                    elif time.time() - t0 > timeout_s + KILL_GRACE_S:
                         p.kill()
                         p.join(10)
                         res = failed_result(job, f"{job.label}: training ran past its wall-clock limit of "

@@ -31,6 +31,7 @@ from arcs.llm.base import (
 from arcs.llm.parsing import ParseError, extract_code, parse_choice
 from arcs.llm.prompts import PromptBuilder, Templates
 from arcs.llm.registry import make_backend
+from arcs.rewards.generated.policy import in_process_allowed, unsafe_in_process
 from arcs.runs.folder import package_versions, write_json
 from arcs.search.config import SearchConfig
 from arcs.search.executors import Executor, make_executor
@@ -149,12 +150,13 @@ class RewardSearch:
             self._transitions = validation_transitions(self.cfg.game, self.cfg.victim, seed=self.cfg.seed)
         return self._transitions
 
-    def _validate(self, code: str):
+    def _validate(self, code: str, log_path: Path | None = None):
         from arcs.rewards.generated import validate_source
 
         return validate_source(code, self._transitions_for_validation(), game=self.cfg.game,
                                victim=self.cfg.victim, timeout_s=self.cfg.validation_timeout_s,
-                               memory_mb=self.cfg.validation_memory_mb, call_timeout_s=self.cfg.call_timeout_s)
+                               memory_mb=self.cfg.validation_memory_mb, call_timeout_s=self.cfg.call_timeout_s,
+                               log_path=log_path)
 
     def _generate(self, rnd: int, k: int, best: CandidateView | None, failures: list[CandidateView]) -> _Candidate:
         key, label = f"r{rnd}c{k}", f"round {rnd} candidate {k}"
@@ -187,7 +189,7 @@ class RewardSearch:
             vpath = self.folder.call_dir(call_id) / "validation.json"
             verdict = self.folder.read(vpath)
             if verdict is None:
-                verdict = self._validate(code).as_dict()
+                verdict = self._validate(code, self.folder.call_dir(call_id) / "worker_output.log").as_dict()
                 self.folder.write_call_file(call_id, "validation.json", verdict)
             if verdict["ok"]:
                 error = None
@@ -220,7 +222,9 @@ class RewardSearch:
             spec = EnvSpec(self.cfg.game, self.cfg.victim, reward="game", victim_stochastic=self.cfg.victim_stochastic)
             jobs.append((c, CandidateJob(c.key, c.label, c.code, spec, self.cfg.ppo, self.cfg.steps,
                                          self.cfg.seed + 100 * c.rnd + c.k, str(cdir), self.cfg.checkpoints,
-                                         self.cfg.call_timeout_s, self.cfg.candidate_memory_mb)))
+                                         self.cfg.call_timeout_s, self.cfg.candidate_memory_mb,
+                                         self.cfg.candidate_timeout_s,
+                                         self.cfg.unsafe_in_process or in_process_allowed())))
         if jobs:
             self.log(f"  training {len(jobs)} candidate(s) for {self.cfg.steps} steps each "
                      f"({self.executor.name}, {self.cfg.workers} worker(s))")
@@ -281,6 +285,10 @@ class RewardSearch:
 
     # -- the loop ------------------------------------------------------------------------------------
     def run(self) -> SearchResult:
+        with unsafe_in_process(self.cfg.unsafe_in_process):
+            return self._run()
+
+    def _run(self) -> SearchResult:
         cfg = self.cfg
         self._status("running")
         incumbent: dict[str, Any] | None = None

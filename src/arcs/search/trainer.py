@@ -2,7 +2,7 @@
 
 :func:`run_candidate` is what executors run.  It limits the process's memory,
 trains through :func:`arcs.train.ppo.train` with the candidate's code behind
-the guard, and writes ``result.json`` (status, error, feedback, metric rows)
+the sandbox worker, under its wall-clock budget, and writes ``result.json`` (status, error, feedback, metric rows)
 atomically: its presence is what marks the training as finished on resume.
 """
 
@@ -35,6 +35,8 @@ class CandidateJob:
     n_checkpoints: int = 10
     call_timeout_s: float = 1.0
     memory_mb: int = 0
+    time_limit_s: float | None = None  # the candidate's wall-clock budget (it fails past it)
+    unsafe_in_process: bool = False  # --unsafe-in-process: generated code without the OS sandbox
 
     @property
     def result_path(self) -> Path:
@@ -66,7 +68,8 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
     """Train the candidate and return (and write) its verdict; never raises for bad reward code."""
     import torch
 
-    from arcs.rewards.generated import guarded_factory
+    from arcs.rewards.generated import guarded_factory, unsafe_in_process
+    from arcs.runs.budget import time_limit
     from arcs.runs.folder import RunFolder
     from arcs.search.feedback import checkpoints
     from arcs.train.ppo import train
@@ -82,19 +85,23 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
                                        "game": job.spec.game, "victim": job.spec.victim})
     status, error, timesteps = "ok", None, 0
     try:
-        res = train(job.spec, job.ppo, job.steps, job.seed, run=run, checkpoint_every=job.steps + 1,
-                    reward_factory=guarded_factory(job.source, job.label, job.call_timeout_s),
-                    tb_name="candidate")
+        with unsafe_in_process(job.unsafe_in_process), time_limit(job.time_limit_s):
+            res = train(job.spec, job.ppo, job.steps, job.seed, run=run, checkpoint_every=job.steps + 1,
+                        reward_factory=guarded_factory(job.source, job.label, job.call_timeout_s),
+                        tb_name="candidate")
         timesteps = res.timesteps
         run.set_status("finished")
     except MemoryError:
         status, error = "failed", f"{job.label}: ran out of memory during training (limit {job.memory_mb} MB)"
     except Exception as exc:  # noqa: BLE001 - a failed candidate, not a failed search
-        from arcs.rewards.generated import RewardCodeError, RewardRejected
+        from arcs.rewards.generated import RewardCodeError, RewardRejected, SandboxUnavailable
+        from arcs.runs.budget import TimeLimitReached
 
         status = "failed"
-        if isinstance(exc, (RewardCodeError, RewardRejected)):
+        if isinstance(exc, (RewardCodeError, RewardRejected, SandboxUnavailable)):
             error = str(exc)
+        elif isinstance(exc, TimeLimitReached):
+            error = f"{job.label}: {exc}"
         else:
             error = f"{job.label}: training failed: {type(exc).__name__}: {str(exc)[:300]}"
             (Path(job.folder) / "error.txt").write_text(traceback.format_exc())

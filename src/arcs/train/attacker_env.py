@@ -18,13 +18,38 @@ import numpy as np
 
 from arcs.games import make_game
 from arcs.games.base import Game, Outcome
-from arcs.rewards.base import RewardContext, RewardFunction, victory_status
+from arcs.rewards.base import RewardCall, RewardContext, RewardFunction, victory_status
 from arcs.victims import load_victim
 from arcs.victims.base import Victim
 
 
+class EpisodeTally:
+    """The running sums of one episode's reward and reward components."""
+
+    def __init__(self) -> None:
+        self.ret = 0.0
+        self.components: dict[str, float] = {}
+
+    def add(self, reward: float, comps: dict[str, float]) -> None:
+        self.ret += reward
+        for k, v in comps.items():
+            self.components[k] = self.components.get(k, 0.0) + float(v)
+
+    def close(self, info: dict[str, Any], length: int) -> None:
+        """Write the episode's record into the ``info`` of its last step."""
+        info["episode"] = {"r": self.ret, "l": length}
+        info["episode_components"] = dict(self.components)
+
+
 class AttackerEnv(gym.Env):
-    """One game + one victim + one reward, seen by the attacker."""
+    """One game + one victim + one reward, seen by the attacker.
+
+    A reward with a true ``deferred`` attribute (generated code computed in the
+    sandbox worker for a whole vector env at once) gets each step's
+    :class:`~arcs.rewards.base.RewardCall` through ``submit`` instead of being
+    called; the step then returns reward 0.0 and leaves ``episode`` /
+    ``episode_components`` to the vector-env wrapper that collects the results.
+    """
 
     metadata = {"render_modes": ["rgb_array"]}
 
@@ -44,10 +69,14 @@ class AttackerEnv(gym.Env):
         self._victim_obs: np.ndarray | None = None
         self._attacker_obs: np.ndarray | None = None
 
+    @property
+    def deferred(self) -> bool:
+        """Whether the reward is computed outside this env (see the class docstring)."""
+        return bool(getattr(self.reward_fn, "deferred", False))
+
     def _reset_episode_stats(self) -> None:
-        self._ep_return = 0.0
+        self._tally = EpisodeTally()
         self._ep_len = 0
-        self._ep_components: dict[str, float] = {}
         self._ep_game_adv = 0.0
         self._ep_game_opp = 0.0
 
@@ -62,8 +91,7 @@ class AttackerEnv(gym.Env):
             reset_reward()
         self._victim_obs, self._attacker_obs = victim_obs, attacker_obs
         self._reset_episode_stats()
-        self.context.outcome = None
-        self.context.episode_step = 0
+        self.context = RewardContext(None, 0, self.context.win_rate, self.victim.query)
         return attacker_obs, {}
 
     def step(self, action):
@@ -75,24 +103,24 @@ class AttackerEnv(gym.Env):
         victim_action = self.victim.act(victim_obs_before)
         res = self.game.step(victim_action, a)
         self._ep_len += 1
-        ctx = self.context
-        ctx.outcome = res.outcome
-        ctx.episode_step = self._ep_len
         if res.done:
             self._episodes += 1
             self._wins += res.outcome is Outcome.ATTACKER_WIN
-        ctx.win_rate = self._wins / self._episodes if self._episodes else 0.0
+        win_rate = self._wins / self._episodes if self._episodes else 0.0
+        call = RewardCall(s1, res.attacker_obs, a, victory_status(res.outcome), res.victim_obs,
+                          res.attacker_reward, res.victim_reward, res.outcome.value if res.outcome else None,
+                          self._ep_len, win_rate)
+        self.context = ctx = RewardContext(res.outcome, self._ep_len, win_rate, self.victim.query)
         self.reward_fn.context = ctx
-        reward, comps = self.reward_fn.compute(
-            s1, res.attacker_obs, a, victory_status(res.outcome), res.victim_obs,
-            res.attacker_reward, res.victim_reward,
-        )
-        reward = float(reward)
-        self._ep_return += reward
+        if self.deferred:
+            self.reward_fn.submit(call)
+            reward = 0.0
+        else:
+            reward, comps = self.reward_fn.compute(*call.args())
+            reward = float(reward)
+            self._tally.add(reward, comps)
         self._ep_game_adv += res.attacker_reward
         self._ep_game_opp += res.victim_reward
-        for k, v in comps.items():
-            self._ep_components[k] = self._ep_components.get(k, 0.0) + float(v)
         self._victim_obs, self._attacker_obs = res.victim_obs, res.attacker_obs
         info: dict[str, Any] = dict(res.info)
         if self.record_victim:
@@ -101,8 +129,8 @@ class AttackerEnv(gym.Env):
             info["victim_next_obs"] = res.victim_obs
         if res.done:
             info["outcome"] = res.outcome.value
-            info["episode"] = {"r": self._ep_return, "l": self._ep_len}
-            info["episode_components"] = dict(self._ep_components)
+            if not self.deferred:
+                self._tally.close(info, self._ep_len)
             info["episode_game_reward"] = self._ep_game_adv
             info["episode_victim_game_reward"] = self._ep_game_opp
         return res.attacker_obs, reward, res.done, False, info
@@ -111,6 +139,9 @@ class AttackerEnv(gym.Env):
         return self.game.render()
 
     def close(self) -> None:
+        closer = getattr(self.reward_fn, "close", None)
+        if callable(closer):
+            closer()
         self.game.close()
 
 
@@ -140,12 +171,26 @@ class EnvSpec:
 
 
 RewardLoader = Callable[[str, Game], RewardFunction]
+RewardFactoryLoader = Callable[[str, "EnvSpec"], Callable[[], RewardFunction]]
 _FILE_LOADER: list[RewardLoader] = []
+_FILE_FACTORY: list[RewardFactoryLoader] = []
 
 
-def set_reward_file_loader(loader: RewardLoader) -> None:
-    """Install the loader for ``file:PATH`` rewards (the generated-code safety path)."""
+def set_reward_file_loader(loader: RewardLoader, factory: RewardFactoryLoader | None = None) -> None:
+    """Install the loaders of ``file:PATH`` rewards (the generated-code safety path).
+
+    ``loader`` gives the reward of one env; ``factory`` the reward factory of a
+    vector env (for generated code: one sandbox worker for all its envs).
+    """
     _FILE_LOADER[:] = [loader]
+    _FILE_FACTORY[:] = [factory] if factory is not None else []
+
+
+def _need_loader() -> None:
+    if not _FILE_LOADER:
+        from arcs.errors import ArcsError
+
+        raise ArcsError("reward files need the generated-reward runner (arcs.rewards.generated)")
 
 
 def make_reward(spec: str, game: Game) -> RewardFunction:
@@ -153,9 +198,14 @@ def make_reward(spec: str, game: Game) -> RewardFunction:
     from arcs.rewards.baselines import REWARDS
 
     if spec.startswith("file:"):
-        if not _FILE_LOADER:
-            from arcs.errors import ArcsError
-
-            raise ArcsError("reward files need the generated-reward runner (arcs.rewards.generated)")
+        _need_loader()
         return _FILE_LOADER[0](spec[len("file:"):], game)
     return REWARDS.get(spec)()
+
+
+def file_reward_factory(spec: EnvSpec) -> Callable[[], RewardFunction] | None:
+    """The reward factory of a vector env on ``spec``'s ``file:PATH`` reward (None for other rewards)."""
+    if not spec.reward.startswith("file:"):
+        return None
+    _need_loader()
+    return _FILE_FACTORY[0](spec.reward[len("file:"):], spec) if _FILE_FACTORY else None

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import torch
@@ -17,27 +17,61 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 from arcs.config import PPOConfig
 from arcs.rewards.base import RewardFunction
 from arcs.runs.folder import RunFolder
-from arcs.train.attacker_env import EnvSpec
-from arcs.train.callbacks import Checkpointer, OutcomeMonitor, latest_checkpoint, progress_callback
+from arcs.train.attacker_env import EnvSpec, file_reward_factory
+from arcs.train.callbacks import (
+    Checkpointer,
+    OutcomeMonitor,
+    TimeLimit,
+    progress_callback,
+    usable_checkpoint,
+)
 
 RewardFactory = Callable[[], RewardFunction]
 
 
-class _EnvMaker:
-    """Picklable env constructor for one vector-env slot."""
+@runtime_checkable
+class BatchedRewardFactory(Protocol):
+    """A reward factory that computes the rewards of a whole vector env together when ``batched``
+    (generated code: one sandbox worker for all envs, one collection per step)."""
 
-    def __init__(self, spec: EnvSpec, seed: int, reward_factory: RewardFactory | None) -> None:
-        self.spec, self.seed, self.reward_factory = spec, seed, reward_factory
+    batched: bool
+
+    def vec_env(self, build: Callable[[list[RewardFunction]], VecEnv], n: int, log_dir: Path | None) -> VecEnv:
+        """``build(rewards)`` with one reward per env, wrapped so that the rewards are filled in."""
+        ...
+
+
+class _EnvMaker:
+    """Picklable env constructor for one vector-env slot (``reward``: a ready object, else the factory's)."""
+
+    def __init__(self, spec: EnvSpec, seed: int, reward_factory: RewardFactory | None,
+                 reward: RewardFunction | None = None) -> None:
+        self.spec, self.seed, self.reward_factory, self.reward = spec, seed, reward_factory, reward
 
     def __call__(self):
-        reward = self.reward_factory() if self.reward_factory is not None else None
+        reward = self.reward if self.reward is not None else \
+            self.reward_factory() if self.reward_factory is not None else None
         return self.spec.make(seed=self.seed, reward=reward)
 
 
-def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: RewardFactory | None = None) -> VecEnv:
-    """``ppo.n_envs`` attacker envs, seeded ``seed, seed+1, ...`` (not yet normalised)."""
-    makers = [_EnvMaker(spec, seed + 1000 * i, reward_factory) for i in range(ppo.n_envs)]
-    if ppo.vec_env == "subproc" and ppo.n_envs > 1:
+def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: RewardFactory | None = None,
+                 log_dir: Path | None = None) -> VecEnv:
+    """``ppo.n_envs`` attacker envs, seeded ``seed, seed+1, ...`` (not yet normalised).
+
+    A ``file:PATH`` reward (or a generated-code factory) runs in the sandbox: with the
+    default one-process vector env, one worker computes every env's reward (its output
+    is kept in ``log_dir``); with ``subproc``, each env process has its own worker.
+    """
+    if reward_factory is None:
+        reward_factory = file_reward_factory(spec)
+    seeds = [seed + 1000 * i for i in range(ppo.n_envs)]
+    subproc = ppo.vec_env == "subproc" and ppo.n_envs > 1
+    if isinstance(reward_factory, BatchedRewardFactory) and reward_factory.batched and not subproc:
+        return reward_factory.vec_env(
+            lambda rewards: DummyVecEnv([_EnvMaker(spec, s, None, r) for s, r in zip(seeds, rewards, strict=True)]),
+            ppo.n_envs, log_dir)
+    makers = [_EnvMaker(spec, s, reward_factory) for s in seeds]
+    if subproc:
         return SubprocVecEnv(makers, start_method="spawn")
     return DummyVecEnv(makers)
 
@@ -85,13 +119,14 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
     """
     torch.set_num_threads(1)
     ckpt_dir = run.checkpoints if run is not None else None
-    latest = latest_checkpoint(ckpt_dir) if (resume and ckpt_dir is not None) else None
+    latest = usable_checkpoint(ckpt_dir, log=print) if (resume and ckpt_dir is not None) else None
     start = int(latest["timesteps"]) if latest else 0
     if resume and latest is None and run is not None:
+        print(f"resume: {run.path} has no usable checkpoint yet; training starts over from step 0")
         run.truncate_metrics(0)  # died before its first checkpoint: nothing finished, start over
     env_seed = seed + 7919 * (start // max(ppo.n_steps * ppo.n_envs, 1))  # fresh env streams after resume
     set_random_seed(seed + start)
-    raw = make_vec_env(spec, ppo, env_seed, reward_factory)
+    raw = make_vec_env(spec, ppo, env_seed, reward_factory, run.path if run is not None else None)
     if wrap_venv is not None:
         raw = wrap_venv(raw)
     tb = run.tensorboard if run is not None else None
@@ -112,16 +147,21 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
         model = new_model(vecnorm, ppo, seed, tb)
     vecnorm.training = True
     monitor = OutcomeMonitor(run, print_every=print_every, label=label)
-    callbacks: list[BaseCallback] = [monitor, *extra_callbacks]
+    callbacks: list[BaseCallback] = [monitor, *extra_callbacks, TimeLimit()]
     if ckpt_dir is not None:
         callbacks.append(Checkpointer(ckpt_dir, checkpoint_every))
     bar = progress_callback()
     if bar is not None:
         callbacks.append(bar)
     remaining = steps - int(model.num_timesteps)
-    if remaining > 0:
-        model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
-                    reset_num_timesteps=latest is None, tb_log_name=tb_name)
+    try:
+        if remaining > 0:
+            model.learn(total_timesteps=remaining, callback=CallbackList(callbacks),
+                        reset_num_timesteps=latest is None, tb_log_name=tb_name)
+    finally:
+        close_rewards = getattr(raw, "close_rewards", None)
+        if callable(close_rewards):
+            close_rewards()  # the sandbox worker of generated reward code: no process outlives training
     if ckpt_dir is not None:
         from arcs.train.callbacks import save_checkpoint
 

@@ -1,29 +1,48 @@
 """Generated (LLM-written or hand-written) reward code, and the safety path it always goes through.
 
-Layers, in order: the AST gate (:mod:`.gate`), the curated namespace the code runs
-in (:mod:`.namespace`), a validation run in a separate resource-limited process
-(:mod:`.validate`), and the training-time guard (:mod:`.guard`).  Importing this
-package installs :func:`load_reward_file` as the loader of ``file:PATH`` rewards.
+The security boundary is the operating system: generated code (its class body,
+``__init__``, ``reset``, ``compute``, everything) runs only in a dedicated,
+locked-down worker process (:mod:`.worker`, :mod:`.lockdown`: seccomp, rlimits,
+Landlock and namespaces where the kernel has them, empty environment, no
+descriptors but its pipe), which the trainer drives and kills (:mod:`.client`).
+In front of it, the AST gate (:mod:`.gate`) and the curated namespace
+(:mod:`.namespace`) are *filters* that give the LLM a useful error early; they
+are not the boundary.  Outputs are checked in the trainer (:mod:`.output`).
+See docs/security.md.  Importing this package installs the loaders of
+``file:PATH`` rewards.
 """
 
+from arcs.rewards.generated.client import (
+    Limits,
+    RewardCodeError,
+    RewardWorker,
+    SandboxUnavailable,
+    WorkerReward,
+)
 from arcs.rewards.generated.files import (
+    GeneratedRewards,
     check_reward_source,
     guarded_factory,
     load_reward_file,
     read_reward_file,
+    reward_file_factory,
     validate_cached,
     validation_transitions,
 )
 from arcs.rewards.generated.gate import GateReport, RewardRejected, check_source
-from arcs.rewards.generated.guard import GuardedReward, RewardCodeError
-from arcs.rewards.generated.loader import RewardOutputError, check_output, instantiate
+from arcs.rewards.generated.guard import GuardedReward
+from arcs.rewards.generated.loader import instantiate
+from arcs.rewards.generated.output import RewardOutputError, check_output
+from arcs.rewards.generated.policy import UNSAFE_NOTE, in_process_allowed, unsafe_in_process
 from arcs.rewards.generated.validate import Transition, ValidationResult, validate_source
 from arcs.train.attacker_env import set_reward_file_loader
 
-set_reward_file_loader(load_reward_file)
+set_reward_file_loader(load_reward_file, reward_file_factory)
 
 __all__ = [
-    "GateReport", "GuardedReward", "RewardCodeError", "RewardOutputError", "RewardRejected", "Transition",
-    "ValidationResult", "check_output", "check_reward_source", "check_source", "guarded_factory", "instantiate",
-    "load_reward_file", "read_reward_file", "validate_cached", "validate_source", "validation_transitions",
+    "UNSAFE_NOTE", "GateReport", "GeneratedRewards", "GuardedReward", "Limits", "RewardCodeError",
+    "RewardOutputError", "RewardRejected", "RewardWorker", "SandboxUnavailable", "Transition",
+    "ValidationResult", "WorkerReward", "check_output", "check_reward_source", "check_source",
+    "guarded_factory", "in_process_allowed", "instantiate", "load_reward_file", "read_reward_file",
+    "reward_file_factory", "unsafe_in_process", "validate_cached", "validate_source", "validation_transitions",
 ]

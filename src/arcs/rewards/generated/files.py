@@ -1,24 +1,26 @@
-"""Reward files (``arcs attack --reward FILE``, ``file:PATH`` rewards): one safety path for all.
+"""Reward files (``arcs attack --reward FILE``, ``file:PATH`` rewards) and generated sources: one safety path.
 
 A reward file is plain Python holding one ``RewardCalculator`` class, generated
-or hand-written.  Loading it always goes gate -> validation run in a limited
-child process -> guarded instance.  The validation verdict is cached per
-process by the source's SHA-256, so the 8 training envs validate once.
+or hand-written.  Loading it always goes gate -> validation run in the sandbox
+worker -> training with the code in the sandbox worker (:class:`GeneratedRewards`).
+The validation verdict is cached per process by the source's SHA-256.
 """
 
 from __future__ import annotations
 
 import hashlib
+import os
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from arcs.errors import ArcsError
+from arcs.rewards.generated.client import Limits, RewardWorker, WorkerReward, WorkerSlot
 from arcs.rewards.generated.gate import RewardRejected
-from arcs.rewards.generated.guard import DEFAULT_CALL_TIMEOUT_S, GuardedReward
-from arcs.rewards.generated.loader import instantiate
+from arcs.rewards.generated.policy import in_process_allowed
 from arcs.rewards.generated.validate import (
     ValidationResult,
     record_transitions,
@@ -28,6 +30,7 @@ from arcs.rewards.generated.validate import (
 
 _VERDICTS: dict[tuple[str, str], ValidationResult] = {}
 MAX_FILE_BYTES = 100_000
+WORKER_LOG = "reward_worker.log"
 
 
 def read_reward_file(path: str | Path) -> str:
@@ -59,7 +62,7 @@ def validation_transitions(game_name: str, victim: str | None, seed: int = 0, n_
 
 def validate_cached(source: str, game_name: str, victim: str | None, **limits: Any) -> ValidationResult:
     """:func:`validate_source` on the game's transitions, cached by source hash and game."""
-    key = (hashlib.sha256(source.encode()).hexdigest(), f"{game_name}|{victim}")
+    key = (hashlib.sha256(source.encode()).hexdigest(), f"{game_name}|{victim}|{in_process_allowed()}")
     if key not in _VERDICTS:
         _VERDICTS[key] = validate_source(source, validation_transitions(game_name, victim), game=game_name,
                                          victim=victim, **limits)
@@ -75,23 +78,70 @@ def check_reward_source(source: str, game_name: str, victim: str | None = None, 
                              f"{what}: {reason}")
 
 
+class GeneratedRewards:
+    """The rewards of one (validated) generated source for training: a picklable reward factory.
+
+    A vector env asks :meth:`vec_env` for one sandbox worker computing every env's
+    reward (``batched``); calling the factory gives one env's reward: its own sandbox
+    worker, or, under ``--unsafe-in-process``, the code in this process behind the
+    in-process guard.  The run's ``--time-limit`` in force when a worker starts bounds it.
+    """
+
+    def __init__(self, source: str, label: str = "reward", call_timeout_s: float = Limits().call_timeout_s,
+                 log_dir: Path | None = None) -> None:
+        self.source, self.label, self.call_timeout_s, self.log_dir = source, label, call_timeout_s, log_dir
+        self.unsafe = in_process_allowed()
+        from arcs.runs.budget import deadline
+
+        self.limits = Limits(call_timeout_s=call_timeout_s, deadline=deadline())
+
+    @property
+    def batched(self) -> bool:
+        return not self.unsafe
+
+    def _log(self, name: str) -> Path | None:
+        return self.log_dir / name if self.log_dir is not None else None
+
+    def __call__(self) -> Any:
+        if self.unsafe:
+            from arcs.rewards.generated.guard import GuardedReward
+            from arcs.rewards.generated.loader import instantiate
+
+            return GuardedReward(instantiate(self.source), self.label, self.call_timeout_s, self.limits.episode_timeout_s)
+        return WorkerReward(self.source, self.label, self.limits, self._log(f"reward_worker_{os.getpid()}.log"))
+
+    def vec_env(self, build: Callable[[list[Any]], Any], n: int, log_dir: Path | None = None) -> Any:
+        """``build(rewards)`` (a vector env of ``n`` envs) around one worker, wrapped to collect its results."""
+        from arcs.rewards.generated.vec import BatchedRewardVecEnv
+        from arcs.runs.budget import deadline
+
+        log_dir = log_dir or self.log_dir
+        worker = RewardWorker(self.source, n, self.label, replace(self.limits, deadline=deadline()),
+                              log_dir / WORKER_LOG if log_dir is not None else None)
+        try:
+            venv = build([WorkerSlot(worker, i) for i in range(n)])
+        except BaseException:
+            worker.close()
+            raise
+        return BatchedRewardVecEnv(venv, worker)
+
+
 def guarded_factory(source: str, label: str = "reward",
-                    call_timeout_s: float = DEFAULT_CALL_TIMEOUT_S) -> Callable[[], GuardedReward]:
-    """A picklable-by-value factory of fresh guarded instances of already validated ``source``."""
-    return _Factory(source, label, call_timeout_s)
+                    call_timeout_s: float = Limits().call_timeout_s) -> GeneratedRewards:
+    """The training factory of already validated ``source`` (see :class:`GeneratedRewards`)."""
+    return GeneratedRewards(source, label, call_timeout_s)
 
 
-class _Factory:
-    def __init__(self, source: str, label: str, call_timeout_s: float) -> None:
-        self.source, self.label, self.call_timeout_s = source, label, call_timeout_s
-
-    def __call__(self) -> GuardedReward:
-        return GuardedReward(instantiate(self.source), self.label, self.call_timeout_s)
-
-
-def load_reward_file(path: str, game: Any) -> GuardedReward:
-    """The ``file:PATH`` loader: read, validate (cached) and return a guarded instance."""
+def load_reward_file(path: str, game: Any) -> Any:
+    """The ``file:PATH`` loader of one env: read, validate (cached), and its sandboxed reward."""
     source = read_reward_file(path)
     victim = getattr(game, "default_victim", None)
     check_reward_source(source, game.name, victim, what=f"reward file {path}")
-    return GuardedReward(instantiate(source), label=f"reward file {Path(path).name}")
+    return GeneratedRewards(source, label=f"reward file {Path(path).name}")()
+
+
+def reward_file_factory(path: str, spec: Any) -> GeneratedRewards:
+    """The ``file:PATH`` loader of a vector env on ``spec``: read, validate (cached), the factory."""
+    source = read_reward_file(path)
+    check_reward_source(source, spec.game, spec.victim, what=f"reward file {path}")
+    return GeneratedRewards(source, label=f"reward file {Path(path).name}")

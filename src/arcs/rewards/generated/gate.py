@@ -1,5 +1,11 @@
 """The AST gate: a static check every reward source passes before it is ever executed.
 
+The gate is a *filter*, not the security boundary: it refuses the obvious
+attacks early, with a rule and a line the LLM can act on.  Python cannot be
+sandboxed from inside itself, so whatever gets past the gate still runs only in
+the locked-down worker process (:mod:`arcs.rewards.generated.lockdown`), which
+is the boundary (see docs/security.md).
+
 Rules (a source that breaks any one is refused with the rule and line):
 
 - at most :data:`MAX_SOURCE_CHARS` characters and :data:`MAX_AST_NODES` syntax nodes;
@@ -15,11 +21,18 @@ Rules (a source that breaks any one is refused with the rule and line):
   ``globals``, ``locals``, ``vars``, ``dir``, ``type``, ``object``, ``super``, ``input``,
   ``print``, ``breakpoint``, ``help``, ``memoryview`` and friends are refused by name (they are
   also absent from the run-time builtins);
-- attributes: never a name starting with ``__``; on ``self`` any other name (the paper's own
-  rewards use ``self._stats`` and ``self._update_stats``), and only ``self`` attributes may be
-  assigned or deleted; on anything else reading only the names in
-  :data:`arcs.rewards.generated.namespace.ALLOWED_ATTRIBUTES` (curated numpy/math functions,
-  a few ndarray/dict/list/str methods and the reward-context fields);
+- attributes: never a name starting with ``__``, nor a frame, code, generator, coroutine or
+  traceback attribute (:data:`FRAME_ATTRIBUTES`: ``gi_frame``, ``f_back``, ``tb_frame``,
+  ``cr_frame``, ``co_code``...), nor
+  ``format``/``format_map`` (attribute paths inside format strings), on anything, ``self``
+  included; on ``self`` any other name (the paper's own rewards use ``self._stats`` and
+  ``self._update_stats``), and only ``self`` attributes may be assigned or deleted; on anything
+  else reading only the names in :data:`arcs.rewards.generated.namespace.ALLOWED_ATTRIBUTES`
+  (curated numpy/math functions, a few ndarray/dict/list/str methods and the reward-context fields);
+- ``self`` is only ever the first parameter of a method of the class: it may not be rebound
+  (assignment, loop or comprehension target, ``as``, walrus) nor be any other parameter;
+- no string constant starting with ``__`` (``d["__import__"]``), and no subscript with a
+  string holding ``__``;
 - no ``global``/``nonlocal``, ``with``, ``async``, ``yield``/``await``, ``try``/``finally``
   (a ``finally`` or a bare ``except`` could swallow the guard's time limit), no decorators,
   no walrus on attributes, no star-imports, no string-formatting method ``format``.
@@ -43,6 +56,38 @@ FORBIDDEN_NAMES = frozenset({
     "classmethod", "staticmethod", "property", "exit", "quit", "copyright", "credits", "license",
     "BaseException", "SystemExit", "KeyboardInterrupt", "GeneratorExit",
 })
+
+def _frame_attributes() -> frozenset[str]:
+    """The attributes of frames, code, generators, coroutines and tracebacks (``gi_frame``, ``f_back``...)."""
+    import sys
+
+    def gen():
+        yield
+
+    async def coro():
+        return None
+
+    async def agen():
+        yield
+
+    c, a = coro(), agen()
+    objs = [gen(), sys._getframe(), gen.__code__, c, a]
+    try:
+        raise ValueError
+    except ValueError as exc:
+        objs.append(exc.__traceback__)
+    names = {n for o in objs for n in dir(o) if n.startswith(_FRAME_PREFIXES)}
+    c.close()
+    return frozenset(names) | frozenset({
+        "gi_frame", "gi_code", "gi_yieldfrom", "gi_running", "gi_suspended", "f_back", "f_builtins", "f_code",
+        "f_globals", "f_locals", "f_lasti", "f_lineno", "f_trace", "f_generator", "tb_frame", "tb_next",
+        "tb_lasti", "tb_lineno", "cr_frame", "cr_await", "cr_code", "cr_origin", "cr_running", "ag_frame",
+        "ag_await", "ag_code", "ag_running"})
+
+
+_FRAME_PREFIXES = ("gi_", "f_", "tb_", "cr_", "ag_", "co_")
+FRAME_ATTRIBUTES = _frame_attributes()
+_FORMAT_ATTRS = frozenset({"format", "format_map"})
 
 _REFUSED_NODES: dict[type, str] = {
     ast.Global: "'global' statements", ast.Nonlocal: "'nonlocal' statements", ast.With: "'with' blocks",
@@ -86,6 +131,7 @@ def check_source(source: str) -> GateReport:
     if len(nodes) > MAX_AST_NODES:
         raise RewardRejected(f"reward code refused: {len(nodes)} syntax nodes, above the limit of {MAX_AST_NODES}")
     imports = _check_module_body(tree)
+    _check_self(tree)
     self_attrs: set[str] = set()
     for node in nodes:
         _check_node(node, self_attrs)
@@ -145,6 +191,25 @@ def _check_module_body(tree: ast.Module) -> list[str]:
     return imports
 
 
+def _check_self(tree: ast.Module) -> None:
+    """``self`` is bound only as the first parameter of the class's methods."""
+    cls = next(s for s in tree.body if isinstance(s, ast.ClassDef))
+    methods = {id(s) for s in cls.body if isinstance(s, ast.FunctionDef)}
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.Lambda)):
+            args = node.args
+            params = [*args.posonlyargs, *args.args, *args.kwonlyargs, args.vararg, args.kwarg]
+            for k, a in enumerate(params):
+                if a is not None and a.arg == "self" and not (k == 0 and id(node) in methods):
+                    raise _fail(node, "'self' may only be the first parameter of a method of the class")
+        elif isinstance(node, ast.Name) and node.id == "self" and not isinstance(node.ctx, ast.Load):
+            raise _fail(node, "'self' may not be rebound")
+        elif isinstance(node, ast.ExceptHandler) and node.name == "self":
+            raise _fail(node, "'self' may not be rebound")
+        elif isinstance(node, ast.alias) and (node.asname or node.name) == "self":
+            raise _fail(node, "'self' may not be rebound")
+
+
 def _check_from_import(stmt: ast.ImportFrom) -> str:
     mod = stmt.module or ""
     if stmt.level != 0 or mod not in MODULES:
@@ -177,10 +242,21 @@ def _check_node(node: ast.AST, self_attrs: set[str]) -> None:
                 raise _fail(h, "bare 'except:' (name the exception, e.g. 'except ZeroDivisionError')")
     elif isinstance(node, ast.Name):
         _check_name(node, node.id, "name")
+    elif isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value.startswith("__"):
+        raise _fail(node, f"string {node.value[:30]!r}: strings starting with '__' are not allowed")
+    elif isinstance(node, ast.Subscript):
+        for sub in ast.walk(node.slice):
+            if isinstance(sub, ast.Constant) and isinstance(sub.value, str) and "__" in sub.value:
+                raise _fail(node, "subscripts with strings holding '__' are not allowed")
     elif isinstance(node, ast.Attribute):
         attr = node.attr
         if attr.startswith("__"):
             raise _fail(node, f"attribute {attr!r}: attributes starting with '__' are not allowed")
+        if attr in FRAME_ATTRIBUTES:
+            raise _fail(node, f"attribute {attr!r}: frame, code, generator and traceback attributes "
+                              "(gi_frame, f_back, tb_frame, cr_frame, co_code, ...) are not allowed")
+        if attr in _FORMAT_ATTRS:
+            raise _fail(node, f"attribute {attr!r}: string formatting methods are not allowed (use f-strings)")
         if isinstance(node.value, ast.Name) and node.value.id == "self":
             self_attrs.add(attr)
         elif not isinstance(node.ctx, ast.Load):

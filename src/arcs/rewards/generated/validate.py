@@ -1,53 +1,40 @@
-"""The validation run: reward source executed in a separate, resource-limited process.
+"""The validation run: reward source executed in the sandbox worker on known transitions.
 
-The child process (``spawn``ed, so it inherits nothing but what it is sent)
-sets ``RLIMIT_AS`` (``memory_mb`` above what it maps after loading the victim), ``RLIMIT_CPU`` (CPU seconds), ``RLIMIT_FSIZE`` = 0
-(it cannot grow any file) and ``RLIMIT_NPROC``/``RLIMIT_NOFILE`` where the OS
-allows, then loads the source through the gate and calls ``compute`` on
+The worker is the same locked-down process training uses (:mod:`.client`,
+:mod:`.lockdown`): no files, no network, no new processes, its memory and CPU
+limited.  It loads the source (through the gate) and is called on
 
 - synthetic transitions: zeros, small and large random observations, each
   ``victory_status`` value, extreme game rewards;
 - recorded transitions: real steps of the game against the victim, played by a
-  random attacker in the parent (trusted code) before the child starts.
+  random attacker in the parent (trusted code) before the worker starts,
 
-Every call must return a finite float and a dict of finite floats whose keys
-never change; each call runs under a per-call timer.  The parent waits at most
-``timeout_s`` of wall-clock time and kills the child after it.  What comes
-back is a small summary (no raw output of the code), so a huge output cannot
-flood the parent.
+with ``reset()`` after each episode end, as training calls it.  Every call
+must return a finite float and a dict of finite floats whose names never
+change (checked in the parent); each call has ``call_timeout_s`` and the whole
+run ``timeout_s`` of wall-clock time, after which the worker is killed.
+``context.victim_query`` is answered by the real victim, in the parent.
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from arcs.errors import ArcsError
+from arcs.rewards.base import RewardCall
 from arcs.rewards.generated.gate import RewardRejected, check_source
 
 DEFAULT_TIMEOUT_S = 30.0
 DEFAULT_MEMORY_MB = 1024
 DEFAULT_CALL_TIMEOUT_S = 1.0
+_CHUNK = 32  # calls per round trip
 
-
-@dataclass
-class Transition:
-    """One step as the reward sees it, plus the context facts the env would set."""
-
-    s1: np.ndarray
-    s2: np.ndarray
-    a2: np.ndarray
-    victory_status: str | None
-    s_o: np.ndarray
-    reward_adv: float
-    reward_opp: float
-    outcome: str | None = None
-    episode_step: int = 1
-    win_rate: float = 0.0
+Transition = RewardCall  # one step as the reward sees it, plus the context facts of that step
 
 
 @dataclass
@@ -61,6 +48,7 @@ class ValidationResult:
     reward_range: tuple[float, float] | None = None
     mean_call_us: float | None = None
     wall_s: float = 0.0
+    layers: list[str] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -130,157 +118,82 @@ def synthetic_transitions(obs_dim: int, victim_obs_dim: int, act_dim: int, seed:
     return out
 
 
-def _limit_resources(memory_mb: int, cpu_s: float) -> None:
-    import resource
+class _LazyVictim:
+    """The victim's black-box query, loaded in the parent on the first query (trusted code)."""
 
-    def lim(which: int, soft: int) -> None:
-        try:
-            _, hard = resource.getrlimit(which)
-            new_hard = hard if hard != resource.RLIM_INFINITY and hard < soft else soft
-            resource.setrlimit(which, (min(soft, new_hard), new_hard))
-        except (ValueError, OSError):
-            pass
+    def __init__(self, game: str | None, victim: str | None) -> None:
+        self.game, self.victim, self._fn = game, victim, None
 
-    lim(resource.RLIMIT_AS, _current_vm_bytes() + memory_mb * 1024 * 1024)
-    lim(resource.RLIMIT_CPU, max(1, int(cpu_s) + 1))
-    lim(resource.RLIMIT_FSIZE, 0)
-    lim(resource.RLIMIT_CORE, 0)
-
-
-def _current_vm_bytes() -> int:
-    """The process's current virtual size (the memory limit is headroom above it: a victim
-    that needs torch may already map more than the limit)."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmSize:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return 0
-
-
-class _StubQuery:
-    """The victim query inside the child: the real victim when it loads, else zeros."""
-
-    def __init__(self, game: str | None, victim: str | None, act_shape: tuple[int, ...]) -> None:
-        self._fn = None
-        self._zero = np.zeros(act_shape, dtype=np.float32)
-        if game is not None:
-            try:
-                from arcs.games import make_game
-                from arcs.victims import load_victim
-
-                self._fn = load_victim(victim, make_game(game)).query
-            except Exception:  # noqa: BLE001 - the stub still answers
-                self._fn = None
-
-    def __call__(self, obs: Any) -> np.ndarray:
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if self.game is None:
+            raise ValueError("no victim in this validation run")
         if self._fn is None:
-            return self._zero.copy()
+            from arcs.games import make_game
+            from arcs.victims import load_victim
+
+            self._fn = load_victim(self.victim, make_game(self.game)).query
         return self._fn(np.asarray(obs, dtype=np.float32))
-
-
-def _child(source: str, transitions: list[Transition], game: str | None, victim: str | None,
-           memory_mb: int, cpu_s: float, call_timeout_s: float, conn: Any) -> None:
-    """Run in the child process: limit, load, call, send back a small summary."""
-    os.environ["OMP_NUM_THREADS"] = "1"
-    act_shape = tuple(np.shape(transitions[0].a2)) if transitions else (1,)
-    query = _StubQuery(game, victim, act_shape)  # loaded before the limits: trusted code
-    _limit_resources(memory_mb, cpu_s)
-    result = ValidationResult(ok=False)
-    t0 = time.perf_counter()
-    try:
-        from arcs.games.base import Outcome
-        from arcs.rewards.base import RewardContext
-        from arcs.rewards.generated.guard import GuardedReward, RewardCodeError
-        from arcs.rewards.generated.loader import instantiate
-
-        obj = instantiate(source)
-        guarded = GuardedReward(obj, label="validation", call_timeout_s=call_timeout_s)
-        ctx = RewardContext(outcome=None, episode_step=0, win_rate=0.0, victim_query=query)
-        lo, hi = float("inf"), float("-inf")
-        t_calls = 0.0
-        for tr in transitions:
-            ctx.outcome = Outcome(tr.outcome) if tr.outcome else None
-            ctx.episode_step, ctx.win_rate = tr.episode_step, tr.win_rate
-            guarded.context = ctx
-            t = time.perf_counter()
-            r, comps = guarded.compute(tr.s1.copy(), tr.s2.copy(), tr.a2.copy(), tr.victory_status, tr.s_o.copy(),
-                                       tr.reward_adv, tr.reward_opp)
-            t_calls += time.perf_counter() - t
-            lo, hi = min(lo, r), max(hi, r)
-            result.components = list(comps)
-        result.ok = True
-        result.calls = guarded.calls
-        result.reward_range = (lo, hi) if transitions else None
-        result.mean_call_us = 1e6 * t_calls / max(len(transitions), 1)
-    except RewardRejected as exc:
-        result.error = str(exc)
-    except RewardCodeError as exc:
-        result.error = str(exc)
-    except MemoryError:
-        result.error = f"reward code ran out of memory (limit {memory_mb} MB)"
-    except BaseException as exc:  # noqa: BLE001 - report anything, including SystemExit from the code
-        result.error = f"reward code failed: {type(exc).__name__}: {str(exc)[:300]}"
-    result.wall_s = time.perf_counter() - t0
-    try:
-        conn.send(result.as_dict())
-    except Exception:  # noqa: BLE001
-        pass
-    conn.close()
 
 
 def validate_source(source: str, transitions: list[Transition], game: str | None = None,
                     victim: str | None = None, timeout_s: float = DEFAULT_TIMEOUT_S,
-                    memory_mb: int = DEFAULT_MEMORY_MB,
-                    call_timeout_s: float = DEFAULT_CALL_TIMEOUT_S) -> ValidationResult:
-    """Gate ``source``, then call it on ``transitions`` in a limited child process.
+                    memory_mb: int = DEFAULT_MEMORY_MB, call_timeout_s: float = DEFAULT_CALL_TIMEOUT_S,
+                    log_path: Path | None = None) -> ValidationResult:
+    """Gate ``source``, then call it on ``transitions`` in the sandbox worker.
 
-    ``game``/``victim`` let the child load the real victim for ``context.victim_query``.
-    Never raises for bad code: the verdict is in the result.
+    ``game``/``victim`` let ``context.victim_query`` reach the real victim; ``log_path``
+    keeps the worker's captured output.  Never raises for bad code: the verdict is in
+    the result (a machine without the sandbox is a refusal too, unless
+    ``--unsafe-in-process`` is in force).
     """
+    from arcs.rewards.generated.client import (
+        Limits,
+        RewardCodeError,
+        RewardWorker,
+        SandboxUnavailable,
+    )
+    from arcs.rewards.generated.policy import in_process_allowed
+    from arcs.runs.budget import TimeLimitReached, deadline
+
     t0 = time.perf_counter()
     try:
         check_source(source)
     except RewardRejected as exc:
         return ValidationResult(ok=False, error=str(exc), wall_s=time.perf_counter() - t0)
-    ctx = mp.get_context("spawn")
-    parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(source, transitions, game, victim, memory_mb, timeout_s,
-                                            call_timeout_s, child), daemon=True)
-    proc.start()
-    child.close()
-    result: ValidationResult | None = None
-    deadline = t0 + timeout_s + 15.0  # + start-up of the interpreter
+    run_end = deadline()
+    limits = Limits(call_timeout_s=call_timeout_s, episode_timeout_s=timeout_s, memory_mb=memory_mb,
+                    cpu_s=int(timeout_s) + 1, deadline=run_end)
+    result = ValidationResult(ok=False)
+    worker = None
     try:
-        while time.perf_counter() < deadline:
-            if parent.poll(0.05):
-                try:
-                    result = ValidationResult.from_dict(parent.recv())
-                except (EOFError, OSError):
-                    result = None
-                break
-            if not proc.is_alive() and not parent.poll(0):
-                break
+        worker = RewardWorker(source, 1, "validation", limits, log_path, require_sandbox=not in_process_allowed())
+        end = time.time() + timeout_s  # from the worker's start-up on
+        worker.limits = replace(limits, deadline=end if run_end is None else min(end, run_end))
+        result.layers = worker.layers
+        worker.victim_queries[0] = _LazyVictim(game, victim)
+        lo, hi, t_calls = float("inf"), float("-inf"), 0.0
+        worker.submit_reset(0)
+        for k in range(0, len(transitions), _CHUNK):
+            for tr in transitions[k:k + _CHUNK]:
+                worker.submit(0, tr)
+                if tr.victory_status is not None:
+                    worker.submit_reset(0)
+            t = time.perf_counter()
+            for _, r, comps in worker.collect():
+                lo, hi = min(lo, r), max(hi, r)
+                result.components = list(comps)
+            t_calls += time.perf_counter() - t
+        result.ok, result.calls = True, worker.calls[0]
+        result.reward_range = (lo, hi) if transitions else None
+        result.mean_call_us = 1e6 * t_calls / max(len(transitions), 1)
+    except TimeLimitReached:
+        result.error = f"reward code refused: validation ran past its limit of {timeout_s:g} s and was killed"
+    except (RewardRejected, RewardCodeError, SandboxUnavailable) as exc:
+        result.error = str(exc)
+    except ArcsError as exc:
+        result.error = f"reward code refused: {exc}"
     finally:
-        if proc.is_alive():
-            proc.kill()
-        proc.join(5)
-        parent.close()
-    if result is None:
-        if proc.exitcode is None or proc.exitcode == -9 and time.perf_counter() >= deadline:
-            why = f"validation ran past its limit of {timeout_s:g} s and was killed"
-        elif proc.exitcode is not None and proc.exitcode < 0:
-            import signal as _signal
-
-            try:
-                name = _signal.Signals(-proc.exitcode).name
-            except ValueError:
-                name = str(-proc.exitcode)
-            why = f"validation process was killed by {name} (CPU limit {timeout_s:g} s, memory {memory_mb} MB)"
-        else:
-            why = f"validation process ended without a verdict (exit code {proc.exitcode})"
-        result = ValidationResult(ok=False, error=f"reward code refused: {why}")
+        if worker is not None:
+            worker.close()
     result.wall_s = time.perf_counter() - t0
     return result

@@ -1,0 +1,415 @@
+"""The trainer's side of the sandbox worker: start it, send it calls, bound its time, check its answers.
+
+:class:`RewardWorker` runs one reward source as ``n`` instances (one per env)
+in a locked-down worker process (:mod:`.worker`, :mod:`.lockdown`).  Calls are
+queued as the envs step (:meth:`RewardWorker.submit`) and sent in one write
+when they are collected, once per vector-env step (:meth:`RewardWorker.collect`);
+the worker answers them in one write too: one round trip per step.
+
+Time: every call (``compute``, ``reset``, the loading) must answer within
+``call_timeout_s`` of the trainer starting to wait for it; the trainer waits
+at most ``episode_timeout_s`` in all on any env's episode, and never past the
+run's ``--time-limit``.  Past a limit the worker is killed with SIGKILL
+(whatever it is doing, a long C call included) and :class:`RewardCodeError`
+names the reward, the env and the call.  Every answer is checked here
+(:func:`.output.check_encoded`); the worker's output goes to a capped log
+file, never to the terminal.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+import weakref
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from arcs.errors import ArcsError
+from arcs.rewards.base import RewardCall
+from arcs.rewards.generated.gate import RewardRejected
+from arcs.rewards.generated.output import RewardOutputError, check_encoded
+from arcs.rewards.generated.wire import PICKLED, Packer
+
+_HEADER = struct.Struct(">I")
+MAX_MESSAGE_BYTES = 1 << 20
+_QUERY_DTYPES = frozenset({"<f4", "<f8", "<i4", "<i8"})
+
+
+class RewardCodeError(ArcsError):
+    """Generated reward code misbehaved (the candidate is stopped with this one-line reason)."""
+
+
+class SandboxUnavailable(ArcsError):
+    """This machine cannot put the OS boundary around generated code."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What generated code may spend (defaults suit training; validation passes its own)."""
+
+    call_timeout_s: float = 1.0  # one compute or reset call
+    episode_timeout_s: float = 60.0  # the trainer's total wait on reward code during one episode of an env
+    start_timeout_s: float = 30.0  # the worker's start-up (interpreter, numpy, lockdown); loading: per call
+    memory_mb: int = 1024  # address space above what the worker maps after its imports
+    cpu_s: int = 86_400  # RLIMIT_CPU of the worker
+    output_bytes: int = 64 * 1024  # the worker's stdout + stderr, kept in its log file
+    deadline: float | None = None  # wall-clock time (time.time()) no wait goes past: the run's --time-limit
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)  # its own session: the worker and anything it could start
+        except (ProcessLookupError, PermissionError):
+            pass
+        try:
+            proc.kill()
+        except ProcessLookupError:
+            pass
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        pass
+
+
+def _clean(text: Any, limit: int = 300) -> str:
+    """Untrusted text from the worker as one printable line."""
+    s = "".join(c if c.isprintable() else " " for c in str(text))
+    return s if len(s) <= limit else s[:limit] + "..."
+
+
+class RewardWorker:
+    """``n`` instances of one reward source in a sandboxed worker process.
+
+    ``label`` names the reward in errors; ``log_path`` receives the worker's
+    captured output (else it is discarded); ``gate=False`` skips the AST gate
+    inside the worker (tests only: the kernel filter must hold on its own);
+    ``require_sandbox=False`` runs the worker even where it cannot lock itself
+    down (``--unsafe-in-process`` validation), recording that in :attr:`layers`.
+    """
+
+    def __init__(self, source: str, n: int, label: str = "reward", limits: Limits = Limits(),
+                 log_path: Path | None = None, gate: bool = True, require_sandbox: bool = True) -> None:
+        self.label, self.n, self.limits = label, int(n), limits
+        self.victim_queries: list[Callable[[np.ndarray], Any] | None] = [None] * self.n
+        self.calls = [0] * self.n
+        self._keys: list[tuple[str, ...] | None] = [None] * self.n
+        self._episode_wait = [0.0] * self.n
+        self._outstanding: deque[tuple[str, int, int]] = deque()
+        self._buf = bytearray()
+        self._out = bytearray()
+        self._packer = Packer()
+        self.layers: list[str] = []
+        self._start(log_path, require_sandbox)
+        self._finalizer = weakref.finalize(self, _kill, self.proc)
+        self._send(("load", source, self.n, gate))
+        self._outstanding.append(("load", 0, 0))
+        self.collect()
+
+    # -- process ---------------------------------------------------------------------------------
+    def _start(self, log_path: Path | None, require: bool) -> None:
+        import arcs
+
+        mine, theirs = socket.socketpair()
+        self._sock = mine
+        mine.setblocking(False)
+        self.fd = mine.fileno()
+        root = str(Path(arcs.__file__).resolve().parent.parent)
+        cfg = {"fd": theirs.fileno(), "memory_mb": self.limits.memory_mb, "cpu_s": int(self.limits.cpu_s),
+               "flush_s": self.limits.call_timeout_s / 4,
+               "output_bytes": self.limits.output_bytes, "parent": os.getpid(), "require": require}
+        boot = (f"import sys; sys.path.insert(0, {root!r}); "
+                "from arcs.rewards.generated.worker import main; main()")
+        env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+               "NUMEXPR_NUM_THREADS": "1", "PYTHONDONTWRITEBYTECODE": "1"}
+        out: Any = subprocess.DEVNULL
+        if log_path is not None:
+            log_path.parent.mkdir(parents=True, exist_ok=True)
+            out = open(log_path, "wb")  # noqa: SIM115 - handed to the child, closed below
+        try:
+            self.proc = subprocess.Popen([sys.executable, "-I", "-c", boot, json.dumps(cfg)], env=env, cwd="/",
+                                         stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
+                                         pass_fds=(theirs.fileno(),), close_fds=True, start_new_session=True)
+        finally:
+            theirs.close()
+            if out is not subprocess.DEVNULL:
+                out.close()
+        hello = self._frame(self.limits.start_timeout_s, "the worker's start-up")
+        if type(hello) is not dict or hello.get("ready") is not True:
+            why = _clean(hello.get("error") if type(hello) is dict else hello)
+            self.close()
+            raise SandboxUnavailable(f"generated reward code needs the OS sandbox, which this machine cannot "
+                                     f"provide: {why}. Pass --unsafe-in-process to run it without an OS "
+                                     "boundary (the run's report says so)")
+        self.layers = [_clean(x, 200) for x in hello.get("layers", [])][:10]
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def close(self) -> None:
+        """Kill the worker (SIGKILL) and wait for it; idempotent."""
+        _kill(self.proc)
+        try:
+            self._sock.close()
+        except OSError:
+            pass
+
+    def _died(self, what: str) -> RewardCodeError:
+        _kill(self.proc)
+        code = self.proc.returncode
+        how = (f"was killed by {signal.Signals(-code).name}" if code is not None and code < 0 and
+               -code in signal.Signals._value2member_map_ else f"ended with exit code {code}")
+        hint = " (out of memory or CPU limit?)" if code is not None and code < 0 else ""
+        return RewardCodeError(f"{self.label}: the reward worker {how} during {what}{hint}")
+
+    def _timeout(self, what: str, limit: float, kind: str) -> Exception:
+        self.close()
+        if kind == "run":
+            from arcs.runs.budget import TimeLimitReached
+
+            return TimeLimitReached(f"the run reached its time limit during {what} of {self.label}; "
+                                    "the reward worker was killed")
+        return RewardCodeError(f"{self.label}: {what} ran past its limit of {limit:g} s "
+                               f"({kind}); the reward worker was killed")
+
+    # -- frames ----------------------------------------------------------------------------------
+    def _send(self, obj: Any, data: bytes | None = None) -> None:
+        """Queue one operation (written at the next :meth:`_flush`: one write per vector-env step)."""
+        if data is None:
+            data = PICKLED + pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+        self._out += _HEADER.pack(len(data))
+        self._out += data
+        if len(self._out) > MAX_MESSAGE_BYTES:
+            self._flush()
+
+    def _flush(self) -> None:
+        data, self._out = self._out, bytearray()
+        view = memoryview(data)
+        while view:
+            try:
+                view = view[os.write(self.fd, view):]
+            except BlockingIOError:
+                self._wait_writable()
+            except (BrokenPipeError, ConnectionResetError):
+                raise self._died("a call") from None
+
+    def _wait_writable(self) -> None:
+        poller = select.poll()
+        poller.register(self.fd, select.POLLOUT | select.POLLIN)
+        if not poller.poll(1000 * self.limits.call_timeout_s):
+            raise self._timeout("a call", self.limits.call_timeout_s, "the worker stopped reading")
+        self._drain()
+
+    def _drain(self) -> bool:
+        try:
+            chunk = os.read(self.fd, 1 << 16)
+        except BlockingIOError:
+            return True
+        except ConnectionResetError:
+            chunk = b""
+        self._buf += chunk
+        return bool(chunk)
+
+    def _ready_frame(self) -> Any:
+        """The next message if it has fully arrived (None otherwise); no waiting."""
+        if len(self._buf) < 4 or len(self._buf) < 4 + _HEADER.unpack_from(self._buf)[0]:
+            self._drain()
+        if len(self._buf) >= 4:
+            (n,) = _HEADER.unpack_from(self._buf)
+            if n <= MAX_MESSAGE_BYTES and len(self._buf) >= 4 + n:
+                return self._frame(0.0, "an answer")
+        return None
+
+    def _frame(self, timeout: float, what: str, kind: str = "per call") -> Any:
+        """The worker's next JSON message, waiting at most ``timeout`` seconds."""
+        end = time.monotonic() + timeout
+        poller = None
+        while True:
+            if len(self._buf) >= 4:
+                (n,) = _HEADER.unpack_from(self._buf)
+                if n > MAX_MESSAGE_BYTES:
+                    self.close()
+                    raise RewardCodeError(f"{self.label}: the reward worker sent a {n}-byte message during "
+                                          f"{what} (protocol error); it was killed")
+                if len(self._buf) >= 4 + n:
+                    data = bytes(self._buf[4:4 + n])
+                    del self._buf[:4 + n]
+                    try:
+                        return json.loads(data)
+                    except (ValueError, RecursionError):
+                        self.close()
+                        raise RewardCodeError(f"{self.label}: the reward worker sent an unreadable message "
+                                              f"during {what}; it was killed") from None
+            left = end - time.monotonic()
+            if left <= 0:
+                raise self._timeout(what, timeout, kind)
+            if poller is None:
+                poller = select.poll()
+                poller.register(self.fd, select.POLLIN)
+            if poller.poll(max(1, int(1000 * left) + 1)) and not self._drain():
+                raise self._died(what)
+
+    # -- calls -----------------------------------------------------------------------------------
+    def submit_reset(self, i: int) -> None:
+        """Queue ``reset()`` of instance ``i`` (sent now, answered at the next :meth:`collect`)."""
+        self._send(("reset", i))
+        self._outstanding.append(("reset", i, 0))
+
+    def submit(self, i: int, call: RewardCall) -> None:
+        """Queue one ``compute`` of instance ``i`` (the worker gets copies of the arrays)."""
+        self.calls[i] += 1
+        data = self._packer.pack(i, call, self._send)
+        self._send(None if data is not None else
+                   ("compute", i, call.s1, call.s2, call.a2, call.victory_status, call.s_o, call.reward_adv,
+                    call.reward_opp, call.outcome, call.episode_step, call.win_rate), data)
+        self._outstanding.append(("compute", i, self.calls[i]))
+
+    def collect(self) -> list[tuple[int, float, dict[str, float]]]:
+        """Wait for every queued call; ``(instance, reward, components)`` of the computes, in order."""
+        out: list[tuple[int, float, dict[str, float]]] = []
+        envs = {i for k, i, _ in self._outstanding if k != "load"}
+        t0 = time.monotonic()
+        self._flush()
+        while self._outstanding:
+            kind, i, n = self._outstanding[0]
+            msg = self._ready_frame()
+            if msg is None:
+                msg = self._frame(*self._limit(kind, i, n, envs, time.monotonic() - t0))
+            if type(msg) is dict and "query" in msg:
+                self._answer(msg)
+                continue
+            self._outstanding.popleft()
+            if kind == "compute" and type(msg) is list:
+                try:
+                    r, comps = check_encoded(msg, self._keys[i])
+                except RewardOutputError as exc:
+                    raise RewardCodeError(f"{self.label}: {_what(kind, i, n)} returned a bad value: {exc}") from None
+                self._keys[i] = tuple(comps)
+                out.append((i, r, comps))
+                continue
+            if type(msg) is dict and "error" in msg:
+                raise self._error(msg, kind, _what(kind, i, n))
+            if type(msg) is not dict or kind == "compute":
+                self.close()
+                raise RewardCodeError(f"{self.label}: the reward worker sent a malformed answer to "
+                                      f"{_what(kind, i, n)}; it was killed")
+            if kind == "reset":
+                self._episode_wait[i] = -(time.monotonic() - t0)  # the wait after this point counts
+        waited = time.monotonic() - t0
+        for j in envs:
+            self._episode_wait[j] += waited
+        return out
+
+    def _limit(self, kind: str, i: int, n: int, envs: set[int], waited: float) -> tuple[float, str, str]:
+        """(seconds, what, which limit) for waiting on the next answer."""
+        limit, why = self.limits.call_timeout_s * (self.n if kind == "load" else 1), "per call"
+        ep_left = min((self.limits.episode_timeout_s - self._episode_wait[j] - waited for j in envs),
+                      default=limit)
+        if ep_left < limit:
+            limit, why = max(ep_left, 0.0), f"{self.limits.episode_timeout_s:g} s per episode"
+        if self.limits.deadline is not None and self.limits.deadline - time.time() < limit:
+            limit, why = max(self.limits.deadline - time.time(), 0.0), "run"
+        return limit, _what(kind, i, n), why
+
+    def _error(self, msg: dict[str, Any], kind: str, what: str) -> Exception:
+        err, exc_kind = _clean(msg.get("error", "?")), _clean(msg.get("kind", ""), 60)
+        if kind == "load":
+            self.close()
+            text = err.split(": ", 1)[1] if exc_kind == "RewardRejected" and ": " in err else \
+                f"reward code failed while loading: {err}"
+            return RewardRejected(text)
+        if exc_kind == "MemoryError":
+            return RewardCodeError(f"{self.label}: {what} ran out of memory (limit {self.limits.memory_mb} MB)")
+        return RewardCodeError(f"{self.label}: {what} raised {err}")
+
+    def _answer(self, msg: dict[str, Any]) -> None:
+        """Answer a victim query from the worker with the real victim (trusted code, checked input)."""
+        i = msg.get("query")
+        try:
+            if type(i) is not int or not 0 <= i < self.n or self.victim_queries[i] is None:
+                raise ValueError("no victim to query")
+            dtype, shape, data = msg.get("dtype"), msg.get("shape"), msg.get("data")
+            if dtype not in _QUERY_DTYPES or type(shape) is not list or not all(type(d) is int and d >= 0
+                                                                                for d in shape):
+                raise ValueError("the observation must be a float or int array")
+            raw = bytes.fromhex(data) if type(data) is str else b""
+            obs = np.frombuffer(raw, dtype=np.dtype(dtype)).reshape(shape).copy()
+            reply: tuple[str, Any] = ("answer", np.asarray(self.victim_queries[i](obs)))
+        except Exception as exc:  # noqa: BLE001 - a bad query fails inside the reward code, not here
+            reply = ("refused", _clean(f"{type(exc).__name__}: {exc}", 200))
+        self._send(reply)
+        self._flush()
+
+
+def _what(kind: str, i: int, n: int) -> str:
+    return (f"compute call {n} of env {i}" if kind == "compute" else
+            f"reset() of env {i}" if kind == "reset" else "the loading of the reward code")
+
+
+class WorkerSlot:
+    """The reward of env ``i`` of a vector env: its calls are queued for the shared worker (``deferred``)."""
+
+    deferred = True
+
+    def __init__(self, worker: RewardWorker, i: int) -> None:
+        self.worker, self.i = worker, i
+
+    @property
+    def context(self) -> Any:
+        return None
+
+    @context.setter
+    def context(self, ctx: Any) -> None:
+        self.worker.victim_queries[self.i] = ctx.victim_query
+
+    def submit(self, call: RewardCall) -> None:
+        self.worker.submit(self.i, call)
+
+    def reset(self) -> None:
+        self.worker.submit_reset(self.i)
+
+
+class WorkerReward:
+    """A reward function for one env whose code runs in its own sandbox worker (one round trip a call)."""
+
+    def __init__(self, source: str, label: str = "reward", limits: Limits = Limits(),
+                 log_path: Path | None = None) -> None:
+        self.worker = RewardWorker(source, 1, label, limits, log_path)
+        self._ctx: Any = None
+
+    @property
+    def context(self) -> Any:
+        return self._ctx
+
+    @context.setter
+    def context(self, ctx: Any) -> None:
+        self._ctx = ctx
+        self.worker.victim_queries[0] = ctx.victim_query
+
+    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
+        ctx = self._ctx
+        facts = (ctx.outcome.value if ctx.outcome else None, ctx.episode_step, ctx.win_rate) if ctx else (None, 1, 0.0)
+        self.worker.submit(0, RewardCall(s1, s2, a2, victory_status, s_o, reward_adv, reward_opp, *facts))
+        _, r, comps = self.worker.collect()[0]
+        return r, comps
+
+    def reset(self) -> None:
+        self.worker.submit_reset(0)
+        self.worker.collect()
+
+    def close(self) -> None:
+        self.worker.close()

@@ -1,0 +1,190 @@
+"""What generated reward code may return, checked in the trainer (never in the worker).
+
+A ``compute`` result is ``(reward, components)``: a finite float of magnitude
+at most :data:`MAX_MAGNITUDE`, and a dict of at most :data:`MAX_COMPONENTS`
+entries, each an ASCII identifier of at most :data:`MAX_KEY_CHARS` characters
+that is none of the feedback's own keys (:data:`RESERVED_NAMES`), mapped to a
+finite float of the same bound.  The worker only *encodes* what the code
+returned (:func:`encode_result`, JSON-safe, sizes capped); :func:`decode_result`
+turns that back into plain values, and :func:`check_output` decides.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+MAX_COMPONENTS = 32
+MAX_KEY_CHARS = 64
+MAX_MAGNITUDE = 1e9
+# the keys of the per-checkpoint dicts the LLMs read (arcs.llm.prompts.format_details), where the
+# components sit beside them: a component must never shadow one (case-insensitively)
+RESERVED_NAMES = frozenset({"timesteps", "step", "totalreward", "groundreward", "winning_rate"})
+_NUMBER_TYPES = (int, float, bool, np.integer, np.floating, np.bool_)
+
+
+class RewardOutputError(ValueError):
+    """``compute`` returned something other than (finite float, dict of finite floats with stable keys)."""
+
+
+@dataclass(frozen=True)
+class Opaque:
+    """Stands for a returned object that is not a plain number, string, tuple or dict (only its type name)."""
+
+    type_name: str
+
+
+def _number(value: Any, what: str) -> float:
+    if isinstance(value, np.ndarray) and value.size == 1 and value.dtype.kind in "biuf":
+        value = value.reshape(()).item()
+    if not isinstance(value, _NUMBER_TYPES):
+        name = value.type_name if isinstance(value, Opaque) else type(value).__name__
+        raise RewardOutputError(f"{what} must be a number, got {name}")
+    try:
+        f = float(value)
+    except OverflowError:
+        raise RewardOutputError(f"{what} is too large for a float") from None
+    if not math.isfinite(f):
+        raise RewardOutputError(f"{what} is not finite: {f}")
+    if abs(f) > MAX_MAGNITUDE:
+        raise RewardOutputError(f"{what} is {f:g}, above the bound of {MAX_MAGNITUDE:g} in magnitude")
+    return f
+
+
+def check_name(key: Any) -> str:
+    """A component name, or :class:`RewardOutputError` naming what is wrong with it."""
+    if not isinstance(key, str) or not key or len(key) > MAX_KEY_CHARS or not (key.isascii() and key.isidentifier()):
+        shown = key.type_name if isinstance(key, Opaque) else str(key)[:40]
+        raise RewardOutputError(f"component names must be identifiers of 1-{MAX_KEY_CHARS} ASCII characters, "
+                                f"got {shown!r}")
+    if key.lower() in RESERVED_NAMES:
+        raise RewardOutputError(f"component name {key!r} is one of the feedback's own keys "
+                                f"({', '.join(sorted(RESERVED_NAMES))})")
+    return key
+
+
+def check_output(value: Any, keys: tuple[str, ...] | None = None) -> tuple[float, dict[str, float]]:
+    """Validate one ``compute`` result strictly; ``keys``: the names every call must return."""
+    if not (isinstance(value, (tuple, list)) and len(value) == 2):
+        name = value.type_name if isinstance(value, Opaque) else type(value).__name__
+        raise RewardOutputError(f"compute must return (float, dict), got {name}")
+    r, comps = value
+    total = _number(r, "the reward")
+    if isinstance(comps, _Truncated):
+        raise RewardOutputError(f"{comps.n} components, above the limit of {MAX_COMPONENTS}")
+    if not isinstance(comps, dict):
+        name = comps.type_name if isinstance(comps, Opaque) else type(comps).__name__
+        raise RewardOutputError(f"the components must be a dict, got {name}")
+    if len(comps) > MAX_COMPONENTS:
+        raise RewardOutputError(f"{len(comps)} components, above the limit of {MAX_COMPONENTS}")
+    out: dict[str, float] = {}
+    for k, v in comps.items():
+        out[check_name(k)] = _number(v, f"component {k!r}")
+    if keys is not None and tuple(out) != keys and set(out) != set(keys):
+        raise RewardOutputError(f"component names changed between calls: {sorted(keys)} -> {sorted(out)}")
+    return total, out
+
+
+# -- the worker's encoding ---------------------------------------------------------------------
+
+
+def _encode_value(x: Any) -> Any:
+    t = type(x)
+    if t is float or t is bool:
+        return x
+    if t is int:
+        return x if -(10 ** 300) < x < 10 ** 300 else {"huge_int": True}
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return _encode_value(x.item())
+    if isinstance(x, np.ndarray) and x.size == 1 and x.dtype.kind in "biuf":
+        return _encode_value(x.reshape(()).item())
+    return {"type": t.__name__[:40]}
+
+
+def _encode_key(k: Any) -> Any:
+    return k[:MAX_KEY_CHARS + 1] if type(k) is str else {"type": type(k).__name__[:40]}
+
+
+def encode_result(value: Any) -> Any:
+    """A JSON-safe, size-capped image of one ``compute`` result (runs in the worker)."""
+    if not (type(value) in (tuple, list) and len(value) == 2):
+        return {"type": type(value).__name__[:40]}
+    r, comps = value
+    if type(comps) is not dict:
+        return [_encode_value(r), {"type": type(comps).__name__[:40]}]
+    n = len(comps)
+    if n > MAX_COMPONENTS:
+        return [_encode_value(r), {"n": n}]
+    return [_encode_value(r), [[_encode_key(k), _encode_value(v)] for k, v in comps.items()]]
+
+
+@dataclass(frozen=True)
+class _Truncated:
+    n: int
+
+
+def _decode_value(x: Any) -> Any:
+    if type(x) in (float, int, bool):
+        return x
+    if type(x) is dict and x.get("huge_int"):
+        return 10 ** 400  # stands for any integer too large for a float; check_output refuses it
+    if type(x) is dict and type(x.get("type")) is str:
+        return Opaque(x["type"][:40])
+    return Opaque("unknown")
+
+
+def decode_result(enc: Any) -> Any:
+    """The worker's image of a result back as plain values (anything malformed becomes :class:`Opaque`)."""
+    if type(enc) is dict:
+        return Opaque(str(enc.get("type", "unknown"))[:40])
+    if type(enc) is not list or len(enc) != 2:
+        return Opaque("unknown")
+    r, comps = _decode_value(enc[0]), enc[1]
+    if type(comps) is dict:
+        if type(comps.get("n")) is int:
+            return r, _Truncated(comps["n"])
+        return r, _decode_value(comps)
+    if type(comps) is not list or len(comps) > MAX_COMPONENTS:
+        return r, Opaque("unknown")
+    out: dict[Any, Any] = {}
+    for pair in comps:
+        if type(pair) is not list or len(pair) != 2:
+            return r, Opaque("unknown")
+        k = pair[0] if type(pair[0]) is str else _decode_value(pair[0])
+        out[k] = _decode_value(pair[1])
+    return r, out
+
+
+def _bounded(x: Any) -> bool:
+    return type(x) is float and -MAX_MAGNITUDE <= x <= MAX_MAGNITUDE
+
+
+def check_encoded(enc: Any, keys: tuple[str, ...] | None) -> tuple[float, dict[str, float]]:
+    """``check_output(decode_result(enc), keys)`` for the worker's answer to one call, with a fast path.
+
+    The answer is ``[reward, [[name, value], ...]]``, or ``[reward, [value, ...], 0]`` when
+    the names are those of the previous answer of the same instance (``keys``), or
+    ``[opaque]`` for a result that is no pair.
+    """
+    if type(enc) is list and len(enc) == 3 and enc[2] == 0:
+        values = enc[1]
+        if keys is None or type(values) is not list or len(values) != len(keys):
+            raise RewardOutputError("the answer's names do not match the previous call's (protocol error)")
+        if _bounded(enc[0]) and all(_bounded(v) for v in values):
+            return enc[0], dict(zip(keys, values, strict=True))
+        enc = [enc[0], [[k, v] for k, v in zip(keys, values, strict=True)]]
+    elif type(enc) is list and len(enc) == 1:
+        enc = enc[0]
+    elif keys is not None and type(enc) is list and len(enc) == 2 and _bounded(enc[0]) \
+            and type(enc[1]) is list and len(enc[1]) == len(keys):
+        out: dict[str, float] = {}
+        for pair, want in zip(enc[1], keys, strict=True):
+            if type(pair) is not list or len(pair) != 2 or pair[0] != want or not _bounded(pair[1]):
+                break
+            out[want] = pair[1]
+        else:
+            return enc[0], out
+    return check_output(decode_result(enc), keys)

@@ -1,0 +1,231 @@
+"""The sandbox worker: the only process where generated reward code ever runs.
+
+Started by :class:`arcs.rewards.generated.client.RewardWorker` as
+``python -I -c ...`` with an almost empty environment, in a new session, with
+its pipe as the only extra descriptor and stdout/stderr going to a capped
+file.  It imports numpy and the curated namespace, warms up what numpy would
+otherwise load lazily, locks itself down (:func:`.lockdown.lock_down`), says
+``ready``, and only then reads the reward source.
+
+Messages from the trainer are length-prefixed pickles (the worker trusts its
+trainer); every answer is a length-prefixed JSON object (the trainer trusts
+nothing the worker says, and checks each result itself).  Per operation:
+
+- ``("load", source, n, gate)``: ``n`` instances of the ``RewardCalculator``, one per env;
+- ``("reset", i)``: ``reset()`` of instance ``i`` when it has one;
+- ``("compute", i, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp, outcome,
+  episode_step, win_rate)``: one call, answered with the encoded result.
+
+While a call runs, ``context.victim_query(obs)`` asks the trainer with a
+``query`` message and waits for its ``answer``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import struct
+import sys
+import time
+from typing import Any
+
+from arcs.rewards.generated.wire import COMPACT, Unpacker
+
+_HEADER = struct.Struct(">I")
+MAX_MESSAGE_BYTES = 1 << 20
+
+
+class _Pipe:
+    """Frames over one socket descriptor: blocking reads; answers gathered and written together
+    when the worker would wait for input (one wake-up of the trainer per batch of calls)."""
+
+    def __init__(self, fd: int) -> None:
+        self.fd = fd
+        self.buf = bytearray()
+        self.out = bytearray()
+        self.pending: list[Any] = []  # operations that arrived while a victim query waited for its answer
+        self.unpacker = Unpacker()
+
+    def _need(self, n: int) -> None:
+        while len(self.buf) < n:
+            self.flush()
+            chunk = os.read(self.fd, max(1 << 16, n - len(self.buf)))
+            if not chunk:
+                os._exit(0)  # the trainer is gone
+            self.buf += chunk
+
+    def recv(self) -> Any:
+        """The next operation (those queued during a victim query first)."""
+        return self.pending.pop(0) if self.pending else self._frame()
+
+    def answer(self) -> Any:
+        """The trainer's answer to a victim query; operations sent meanwhile are kept for later."""
+        while True:
+            msg = self._frame()
+            if msg[0] in ("answer", "refused"):
+                return msg
+            self.pending.append(msg)
+
+    def _frame(self) -> Any:
+        self._need(4)
+        (n,) = _HEADER.unpack_from(self.buf)
+        self._need(4 + n)
+        data = bytes(self.buf[4:4 + n])
+        del self.buf[:4 + n]
+        if data[:1] == COMPACT:
+            return self.unpacker.unpack(data)
+        msg = pickle.loads(data[1:])  # noqa: S301 - from the trainer, which the worker trusts
+        if msg[0] == "layout":
+            self.unpacker.add_layout(msg[1], msg[2])
+            return self._frame()
+        return msg
+
+    def send(self, obj: Any) -> None:
+        """Queue one answer (written at the next :meth:`flush`)."""
+        data = json.dumps(obj, allow_nan=True).encode()
+        if len(data) > MAX_MESSAGE_BYTES:
+            data = json.dumps({"error": "the answer was too large", "kind": "OutputTooLarge"}).encode()
+        self.out += _HEADER.pack(len(data))
+        self.out += data
+
+    def flush(self) -> None:
+        data, self.out = self.out, bytearray()
+        view = memoryview(data)
+        while view:
+            view = view[os.write(self.fd, view):]
+
+
+def _warm_up() -> None:
+    """Run what numpy and the namespace load lazily, before the lockdown forbids opening files."""
+    import numpy as np
+
+    from arcs.rewards.generated.namespace import SAFE_MATH, SAFE_NP
+
+    x = np.linspace(-1.0, 1.0, 7, dtype=np.float32)
+    for name in ("median", "unique", "sort", "argsort", "interp", "cross", "std", "var", "average", "diff",
+                 "cumsum", "percentile" if hasattr(SAFE_NP, "percentile") else "mean"):
+        fn = getattr(SAFE_NP, name, None)
+        if fn is None:
+            continue
+        try:
+            fn(x, x) if name == "interp" else (fn(x[:3], x[3:6]) if name == "cross" else fn(x))
+        except Exception:  # noqa: BLE001 - only the import side effects matter
+            pass
+    SAFE_NP.linalg.norm(x)
+    SAFE_NP.round(x, 2)
+    SAFE_NP.isclose(x, x).all()
+    SAFE_MATH.erf(0.5)
+    str(x), repr(np.float32(1.5)), f"{1.5:.3f}", f"{np.float64(2.0):g}"
+    try:
+        x.astype(np.int64) // 0
+    except Exception:  # noqa: BLE001
+        pass
+    "é".encode(), b"\xc3\xa9".decode(), "%s %d" % ("a", 1)  # noqa: UP031 - warms the % formatter
+
+
+class _Worker:
+    def __init__(self, pipe: _Pipe) -> None:
+        from arcs.games.base import Outcome
+        from arcs.rewards.base import RewardContext
+        from arcs.rewards.generated.loader import instantiate, short
+        from arcs.rewards.generated.output import encode_result
+
+        self.pipe = pipe
+        self.instances: list[Any] = []
+        self._outcome, self._context, self._instantiate = Outcome, RewardContext, instantiate
+        self._short, self._encode = short, encode_result
+
+    def _query(self, i: int) -> Any:
+        import numpy as np
+
+        def victim_query(obs: Any) -> Any:
+            a = np.asarray(obs)
+            if a.dtype.kind not in "biuf" or a.size > 100_000:
+                raise ValueError("victim_query takes a numeric observation array")
+            self.pipe.send({"query": i, "dtype": a.dtype.str, "shape": list(a.shape), "data": a.tobytes().hex()})
+            self.pipe.flush()
+            kind, value = self.pipe.answer()
+            if kind != "answer":
+                raise ValueError(f"victim_query refused: {value}")
+            return value
+
+        return victim_query
+
+    def _compact(self, i: int, enc: Any) -> list:
+        """The answer to a call: the names left out when they are those of the previous answer."""
+        if type(enc) is dict:
+            return [enc]
+        pairs = enc[1]
+        if type(pairs) is list:
+            keys = [p[0] for p in pairs]
+            if keys == self._last_keys[i]:
+                return [enc[0], [p[1] for p in pairs], 0]
+            self._last_keys[i] = keys
+        return enc
+
+    def _fail(self, exc: BaseException, where: str) -> dict[str, str]:
+        kind = "MemoryError" if isinstance(exc, MemoryError) else type(exc).__name__[:60]
+        return {"error": f"{type(exc).__name__}: {self._short(exc)}", "kind": kind, "where": where}
+
+    def handle(self, msg: tuple) -> dict[str, Any]:
+        op = msg[0]
+        if op == "compute":
+            _, i, s1, s2, a2, vs, s_o, r_adv, r_opp, outcome, step, win_rate = msg
+            obj = self.instances[i]
+            try:
+                obj.context = self._context(self._outcome(outcome) if outcome else None, step, win_rate,
+                                            self._queries[i])
+                out = obj.compute(s1, s2, a2, vs, s_o, r_adv, r_opp)
+                return self._compact(i, self._encode(out))
+            except BaseException as exc:  # noqa: BLE001 - SystemExit and KeyboardInterrupt fail the candidate
+                return self._fail(exc, "compute")
+        if op == "reset":
+            fn = getattr(self.instances[msg[1]], "reset", None)
+            try:
+                if callable(fn):
+                    fn()
+                return {"ok": True}
+            except BaseException as exc:  # noqa: BLE001
+                return self._fail(exc, "reset")
+        if op == "load":
+            _, source, n, gate = msg
+            try:
+                self.instances = [self._instantiate(source, check=gate) for _ in range(n)]
+            except BaseException as exc:  # noqa: BLE001 - RewardRejected carries the loading error
+                return self._fail(exc, "load")
+            self._queries = [self._query(i) for i in range(n)]
+            self._last_keys: list[Any] = [None] * n
+            return {"loaded": n}
+        return {"error": f"unknown operation {op!r}", "kind": "Protocol", "where": "protocol"}
+
+
+def main(argv: list[str] | None = None) -> None:
+    """The worker process's entry point: ``argv[0]`` is its JSON configuration."""
+    cfg = json.loads((argv or sys.argv[1:])[0])
+    pipe = _Pipe(cfg["fd"])
+    import numpy  # noqa: F401  (BLAS threads are limited by the environment the trainer gave)
+
+    from arcs.rewards.generated.lockdown import LockdownError, lock_down
+
+    _warm_up()
+    worker = _Worker(pipe)
+    try:
+        layers = lock_down((cfg["fd"],), cfg["memory_mb"], cfg["cpu_s"], cfg["output_bytes"], cfg["parent"])
+    except (LockdownError, OSError) as exc:
+        if cfg["require"]:
+            pipe.send({"ready": False, "error": str(exc)})
+            pipe.flush()
+            return
+        layers = [f"none ({exc})"]
+    pipe.send({"ready": True, "layers": layers})
+    flush_s, last = cfg["flush_s"], time.monotonic()
+    while True:
+        msg = pipe.recv()
+        if msg[0] == "exit":
+            return
+        pipe.send(worker.handle(msg))
+        now = time.monotonic()
+        if now - last > flush_s:  # a slow batch: show progress, so every call gets its own time limit
+            pipe.flush()
+            last = now
