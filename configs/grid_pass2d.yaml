@@ -15,6 +15,4 @@ extra:
   search_steps: 25000
   workers: 1
   finetune_steps: 25000
-  mask_steps: 30000
-  mask_refit_steps: 20000
   validation_episodes: 200

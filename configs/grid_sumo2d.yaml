@@ -14,6 +14,4 @@ extra:
   search_steps: 25000
   workers: 1
   finetune_steps: 50000
-  mask_steps: 50000
-  mask_refit_steps: 20000
   validation_episodes: 200

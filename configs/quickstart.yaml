@@ -17,6 +17,4 @@ extra:
   search_steps: 40000  # training budget of each reward candidate
   workers: 2
   finetune_steps: 100000
-  mask_steps: 50000
-  mask_refit_steps: 20000
   validation_episodes: 200

@@ -64,12 +64,25 @@ def test_record_refuses_unknown_formats(tmp_path):
 
 def test_critical_command_trains_a_mask_and_validates(tmp_path, capsys):
     out = tmp_path / "crit"
-    assert main(["critical", "--game", "pass2d", "--steps", "512", "--n-envs", "2", "--n-steps", "128",
-                 "--episodes", "6", "--out", str(out)]) == 0
+    assert main(["critical", "--game", "pass2d", "--attacker", "scripted:tracker", "--updates", "2",
+                 "--n-envs", "2", "--episodes", "6", "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "critical" in text and "random" in text and "none" in text
+    assert "mask against scripted:tracker: 2 updates (budget)" in text
+    assert "dose-response" in text and "critical beats random" in text
     import json
 
     summary = json.loads((out / "critical.json").read_text())
-    assert summary["c1"] == 10 and summary["c2"] == 5
-    assert (out / "mask.zip").is_file() and (out / "metrics.jsonl").is_file()
+    assert summary["c1"] == 10 and summary["c2"] == 5 and summary["attacker"] == "scripted:tracker"
+    assert summary["mask"]["updates"] == 2
+    doses = [r["n"] for r in summary["validation"]["dose_response"]]
+    assert doses == [0, 2, 5, 10, 15, 20, 30]  # 0 .. 3 C1
+    for name in ("mask.zip", "metrics.jsonl", "mask_training.png", "dose_response.png", "report.md"):
+        assert (out / name).is_file(), name
+    assert "Critical beats random" in (out / "report.md").read_text()
+
+
+def test_critical_command_refuses_an_unknown_attacker(tmp_path, capsys):
+    assert main(["critical", "--game", "pass2d", "--attacker", "scripted:nobody", "--updates", "1",
+                 "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert "scripted:rusher" in err and "scripted:tracker" in err

@@ -2,7 +2,9 @@ import numpy as np
 import pytest
 
 from arcs.config import PPOConfig
+from arcs.attackers import resolve_attacker
 from arcs.critical import DualState, dg_dn, g1, g2, train_mask, validate
+from arcs.critical.settings import MaskSettings
 from arcs.train.attacker_env import EnvSpec
 
 
@@ -26,7 +28,7 @@ def test_marginal_cost_pushes_n_into_the_bounds():
 
 
 def test_dual_updates_follow_the_constraint_violation():
-    duals = DualState(c1=40, c2=20)
+    duals = DualState(c1=40, c2=20, normalised=False, nu_max=None)  # Theorem 2 in raw units
     duals.update(50)  # N above C1 raises nu1
     assert duals.nu1 == pytest.approx(50.0) and duals.nu2 == 0.0
     duals.update(30)  # inside: nu1 falls back
@@ -38,6 +40,21 @@ def test_dual_updates_follow_the_constraint_violation():
         DualState(c1=5, c2=10)
 
 
+def test_normalised_penalty_is_theorem_2_on_n_over_c1_with_bounded_duals():
+    d = DualState(c1=40, c2=20)  # default: in units of C1, duals in [0, 1]
+    d.update(50)  # 5 * (50 / 40 - 1) = 1.25, bounded to 1
+    assert d.nu1 == 1.0 and d.nu2 == 0.0
+    # marginal cost of a perturbed step: (nu1 + d1 (N/C1 - 1)) / C1
+    assert d.marginal_cost(48) == pytest.approx((1.0 + 5 * (48 / 40 - 1)) / 40)
+    assert d.penalty(48) == pytest.approx(g1(1.0, 48 / 40, 1.0, 5.0))
+    d.update(30)  # inside the bounds: nu1 falls back to 0 (5 * (30/40 - 1) = -1.25)
+    assert d.nu1 == 0.0 and d.marginal_cost(30) == 0.0
+    d.update(10)  # below C2: nu2 = 5 * (20 - 10) / 40 = 1.25, bounded to 1
+    assert d.nu2 == 1.0 and d.marginal_cost(10) < 0
+    again = DualState.from_dict(d.to_dict())
+    assert (again.nu1, again.nu2, again.history) == (d.nu1, d.nu2, d.history)
+
+
 MASK_PPO = PPOConfig(n_envs=2, n_steps=240, batch_size=240, n_epochs=4, net_arch=[16], learning_rate=3e-3)
 # The zero runner never reaches the goal, whatever is perturbed: only the penalties shape N.
 NO_OUTCOME_EFFECT = EnvSpec("pass2d", victim="zero")
@@ -47,9 +64,13 @@ def _zero_attacker(obs):
     return np.zeros(2, dtype=np.float32)
 
 
+MASK = MaskSettings(n_steps=240)
+
+
 def test_mask_training_with_too_many_perturbations_raises_nu1_and_lowers_n():
     duals = DualState(c1=10, c2=5)
-    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, 9600, duals, MASK_PPO, seed=0, init_perturb_prob=0.5)
+    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, MASK_PPO, MASK, seed=0, init_perturb_prob=0.5,
+                     updates=60)
     ns = [r["mean_n"] for r in res.rows if "mean_n" in r]
     assert ns[0] > 40  # started far above C1 = 10
     assert max(h["nu1"] for h in duals.history) > 0
@@ -58,21 +79,60 @@ def test_mask_training_with_too_many_perturbations_raises_nu1_and_lowers_n():
 
 def test_mask_training_with_too_few_perturbations_raises_nu2_and_n():
     duals = DualState(c1=40, c2=30)
-    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, 9600, duals, MASK_PPO, seed=1, init_perturb_prob=0.01)
+    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, MASK_PPO, MASK, seed=1, init_perturb_prob=0.01,
+                     updates=40)
     ns = [r["mean_n"] for r in res.rows if "mean_n" in r]
     assert ns[0] < 10  # started far below C2 = 30
     assert max(h["nu2"] for h in duals.history) > 0
     assert np.mean(ns[-3:]) > 2 * ns[0]
 
 
-def test_validation_reports_three_conditions_with_matched_counts():
+def test_validation_matches_random_to_the_critical_count_in_every_episode():
     spec = EnvSpec("pass2d")
     duals = DualState(c1=10, c2=5)
-    res = train_mask(spec, _zero_attacker, 480, duals, MASK_PPO, seed=0)
-    table = validate(spec, _zero_attacker, res.policy, episodes=12, seed=5)
+    res = train_mask(spec, _zero_attacker, duals, MASK_PPO, MASK, seed=0, updates=1)
+    table = validate(spec, _zero_attacker, res.policy, episodes=12, seed=5, doses=[0, 5, 10])
     assert table["none"]["mean_perturbed_steps"] == 0
     assert table["critical"]["mean_perturbed_steps"] > 0
-    assert abs(table["random"]["mean_perturbed_steps"] - table["critical"]["mean_perturbed_steps"]) < 4
+    # per episode the random condition perturbs exactly the critical episode's count (all of them happen:
+    # the zero blocker never ends an episode early)
+    assert table["random"]["mean_perturbed_steps"] == pytest.approx(table["critical"]["mean_perturbed_steps"])
     for k in ("none", "random", "critical"):
         iv = table[k]["victim_failure_rate"]
         assert 0 <= iv["low"] <= iv["value"] <= iv["high"] <= 1 and table[k]["episodes"] == 12
+    rows = table["dose_response"]
+    assert [r["n"] for r in rows] == [0, 5, 10]
+    for r in rows[1:]:
+        assert 0 < r["critical"]["mean_perturbed_steps"] <= r["n"]
+        assert r["random"]["mean_perturbed_steps"] == pytest.approx(r["critical"]["mean_perturbed_steps"])
+
+
+def test_a_converged_mask_stops_before_its_budget():
+    # the zero runner never finishes: failure is 1.0 whatever the mask does, so it saturates at once
+    duals = DualState(c1=10, c2=5)
+    s = MaskSettings(n_steps=240, updates=40, min_updates=3, window=2)
+    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, MASK_PPO, s, seed=0)
+    assert res.stopped == "saturated" and res.updates < 40
+
+
+@pytest.mark.parametrize("spec", ["zero", "random", "scripted:tracker"])
+def test_reference_attackers_by_name(spec):
+    game = EnvSpec("pass2d").make_game()
+    att = resolve_attacker(spec, game, seed=0)
+    obs, _ = game.reset(seed=0)
+    a = att.single(obs)
+    assert a.shape == (2,) and np.all(np.abs(a) <= 1)
+    assert att.batch(np.stack([obs, obs])).shape == (2, 2)
+
+
+@pytest.mark.slow
+def test_a_trained_mask_finds_the_critical_states_of_pass2d_against_the_tracker():
+    """The issue's acceptance experiment at the default budget (about two minutes on one core)."""
+    pytest.importorskip("stable_baselines3")
+    spec = EnvSpec("pass2d")
+    att = resolve_attacker("scripted:tracker", spec.make_game())
+    game = spec.make_game()
+    duals = DualState(c1=game.critical_defaults.c1, c2=game.critical_defaults.c2)
+    res = train_mask(spec, att.single, duals, PPOConfig(), MaskSettings(), seed=1)
+    table = validate(spec, att.single, res.policy, episodes=200, seed=10_000)
+    assert table["critical_beats_random"], table

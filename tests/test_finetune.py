@@ -1,8 +1,11 @@
+import json
+
 import numpy as np
 import pytest
 
 from arcs.config import AttackConfig, PPOConfig
 from arcs.finetune import AuxiliaryModels, RunningScale
+from arcs.finetune.reward import diagnostics, fine_tune_terms
 from arcs.methods.attack import run_attack
 from arcs.train.attacker_env import EnvSpec
 
@@ -50,8 +53,9 @@ TINY = PPOConfig(n_envs=2, n_steps=128, batch_size=128, n_epochs=1, net_arch=[16
 
 def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path):
     cfg = AttackConfig(game="pass2d", method="baseline2cs", steps=512, seed=0, eval_episodes=8, ppo=TINY,
-                       extra={"finetune_steps": 768, "mask_steps": 512, "mask_refit_steps": 256,
-                              "refit_every": 1, "validation_episodes": 6})
+                       extra={"finetune_steps": 768, "mask_updates": 2, "mask_min_updates": 1,
+                              "mask_refit_updates": 1, "mask_n_steps": 64, "warm_start_epochs": 3,
+                              "validation_episodes": 6})
     folder, summary = run_attack(cfg, tmp_path / "run")
     for phase in ("pre", "mask", "plain", "cs"):
         assert (folder.path / phase / "done.json").is_file(), phase
@@ -63,7 +67,43 @@ def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path):
     rows = folder.read("cs/finetune.json")
     assert any("r_ft_mean" in r for r in rows) and any(r.get("mask_refit") for r in rows)
     assert all(np.isfinite(r["transition_loss"]) for r in rows)
-    # the mask was re-optimised during fine-tuning: its rows were logged into the cs phase
-    assert "nu1" in (folder.path / "cs" / "mask_refits.jsonl").read_text()
+    # 768 steps at 256 per update: 3 updates, K lowered to 1, so 3 re-fits plus the final one
+    assert summary["refits"] == 4 and "lowered" in summary["refit_schedule"]
+    refit_rows = [json.loads(line) for line in (folder.path / "cs" / "mask_refits.jsonl").read_text().splitlines()]
+    assert sorted({r["refit"] for r in refit_rows}) == [1, 2, 3, 4] and all("nu1" in r for r in refit_rows)
+    # the final mask is the one re-fitted last (its rows include every re-fit's updates)
+    assert summary["mask_final"]["updates"] == summary["mask"]["updates"] + 4
+    # R_ft's terms reach the phase's metrics.jsonl (and TensorBoard) every rollout
+    metrics = [json.loads(line) for line in (folder.path / "cs" / "metrics.jsonl").read_text().splitlines()]
+    assert sum("delta_obs_neutral" in r for r in metrics) >= 2
+    assert summary["warm_start"]["epochs"] >= 1 and summary["finetune_diagnostics"]["delta_obs"] > 0
+    report = (folder.path / "report.md").read_text()
+    assert "Dose-response" in report and "re-fits run: 4" in report
     again, summary2 = run_attack(cfg, tmp_path / "run", resume=True)
     assert summary2 == summary  # a finished run is not redone
+
+
+def test_rft_on_hand_computed_inputs():
+    # two steps of one env; features: 2-D observations, 1-D victim actions
+    pred_next = np.array([[[1.0, 1.0]], [[0.0, 0.0]]])  # P~ with the policy's action
+    pred_next0 = np.array([[[1.0, 0.0]], [[0.0, 0.0]]])  # P~ with the neutral action
+    next_obs = np.array([[[1.0, 4.0]], [[3.0, 4.0]]])  # real O_o^{t+1}
+    pred_act = np.array([[[2.0]], [[0.5]]])  # pi~_O(P~) with the policy's action
+    pred_act0 = np.array([[[0.0]], [[0.5]]])
+    next_act = np.array([[[-1.0]], [[0.5]]])  # real A_o^{t+1}
+    mask = np.array([[0.5], [1.0]])  # P(pi_M = 0 | O_o^{t+1})
+    valid = np.array([[True], [False]])
+    t = fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid, "paper")
+    # step 0: dO = ||(0, -3)|| = 3, dA = |2 - (-1)| = 3: R_ft = (-3 + 3) * 0.5 = 0
+    # step 1: invalid (no next victim action): 0 whatever the terms
+    assert t.delta_obs[0, 0] == pytest.approx(3.0) and t.delta_act[0, 0] == pytest.approx(3.0)
+    assert t.r_ft[0, 0] == pytest.approx(0.0) and t.r_ft[1, 0] == 0.0
+    # dO with the neutral action: ||(0, -4)|| = 4, so the policy's action explains 1/4 of it
+    d = diagnostics(t)
+    assert d["delta_obs_neutral"] == pytest.approx(4.0) and d["delta_obs_explained"] == pytest.approx(0.25)
+    # counterfactual: effect on the observation ||(0, 1)|| = 1, on the action |2 - 0| = 2: (-1 + 2) * 0.5
+    c = fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid,
+                        "counterfactual")
+    assert c.r_ft[0, 0] == pytest.approx(0.5) and c.r_ft[1, 0] == 0.0
+    with pytest.raises(ValueError):
+        fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid, "other")

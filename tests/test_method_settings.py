@@ -1,6 +1,6 @@
 import pytest
 
-from arcs.config import AttackConfig
+from arcs.config import AttackConfig, PPOConfig
 from arcs.errors import ArcsError
 from arcs.methods import METHODS
 from arcs.methods.cs.settings import ARCSSettings, CSSettings
@@ -22,7 +22,7 @@ def test_a_key_of_another_method_is_skipped_so_one_grid_config_drives_every_meth
 
 def test_budgets_default_to_fractions_of_the_pretraining_steps():
     s = CSSettings().resolve(AttackConfig(steps=1000))
-    assert (s.finetune_steps, s.mask_steps, s.mask_refit_steps) == (500, 500, 200)
+    assert s.finetune_steps == 500 and s.mask().updates == 150
     a = METHODS.get("arcs").settings(AttackConfig(method="arcs", steps=1000, extra={"rounds": 1, "lam": 0.5}))
     assert isinstance(a, ARCSSettings) and a.rounds == 1 and a.lam == 0.5 and a.search_steps == 250
     assert a.finetune_steps == 500
@@ -31,3 +31,19 @@ def test_budgets_default_to_fractions_of_the_pretraining_steps():
 def test_a_bad_value_type_is_a_one_line_error():
     with pytest.raises(ArcsError, match="bad settings|unknown setting"):
         CSSettings.load({"lam": 0.3, "nonsense": 1}, "baseline1cs")
+
+
+def test_refit_every_is_lowered_so_that_the_mask_is_refitted_at_least_twice():
+    ppo = PPOConfig(n_envs=8, n_steps=512)  # 4096 steps per attacker update
+    short = CSSettings(finetune_steps=25_000).schedule(ppo)  # 7 updates: K = 10 would never re-fit
+    assert short.updates == 7 and short.every == 3 and short.refits == 2 and short.lowered
+    assert "lowered" in short.message()
+    long = CSSettings(finetune_steps=100_000).schedule(ppo)  # 25 updates: the paper's K gives 2 re-fits
+    assert long.every == 10 and long.refits == 2 and not long.lowered
+    fixed = CSSettings(finetune_steps=25_000, refit_every=10).schedule(ppo)
+    assert fixed.refits == 0 and "too short" in fixed.message()
+
+
+def test_an_unknown_rft_form_is_refused():
+    with pytest.raises(ArcsError, match="rft"):
+        CSSettings(rft="papr").resolve(AttackConfig(steps=1000))

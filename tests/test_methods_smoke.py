@@ -23,8 +23,11 @@ extra:
   search_steps: SEARCH_STEPS
   workers: 1
   finetune_steps: 64
-  mask_steps: 64
-  mask_refit_steps: 64
+  mask_updates: 2
+  mask_min_updates: 1
+  mask_refit_updates: 1
+  mask_n_steps: 64
+  warm_start_epochs: 2
   refit_every: 1
   validation_episodes: 2
 """
@@ -86,6 +89,7 @@ def test_method_runs_on_game(tmp_path, monkeypatch, game, method):
 def test_critical_runs_on_game(tmp_path, monkeypatch, game):
     _require(game, monkeypatch)
     out = tmp_path / "crit"
-    assert main(["critical", "--game", game, "--steps", "64", "--n-envs", "1", "--n-steps", "64",
-                 "--batch-size", "64", "--episodes", "2", "--out", str(out)]) == 0
-    assert (out / "critical.json").is_file()
+    assert main(["critical", "--game", game, "--updates", "1", "--n-envs", "1", "--n-steps", "64",
+                 "--batch-size", "64", "--episodes", "2", "--no-doses", "--out", str(out)]) == 0
+    summary = json.loads((out / "critical.json").read_text())
+    assert summary["mask"]["updates"] == 1 and summary["validation"]["none"]["episodes"] == 2

@@ -81,9 +81,17 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("critical", help="train the critical-state mask and validate it (paper Table 2)")
     c.add_argument("--game", help="game (default sumo2d)")
     c.add_argument("--victim", help="victim (default: the game's own)")
-    c.add_argument("--attacker", type=Path, help="attacker .zip to play against (default: the zero attacker)")
-    c.add_argument("--steps", type=_positive, default=100_000, help="mask training steps")
+    c.add_argument("--attacker", default="zero",
+                   help="who plays the attacker's seat: zero (default), random, scripted:NAME, a run folder "
+                        "or an attacker .zip")
+    c.add_argument("--updates", type=_positive, help="most mask PPO updates (default 150; stops earlier "
+                                                     "when converged)")
+    c.add_argument("--min-updates", type=_positive, help="fewest mask updates before the convergence rule "
+                                                         "applies (default 30)")
+    c.add_argument("--dense-reward", action="store_true", help="add the victim's dense game reward to the "
+                                                               "mask's objective (default: its outcome only)")
     c.add_argument("--episodes", type=_positive, default=200, help="validation episodes per condition")
+    c.add_argument("--no-doses", action="store_true", help="skip the dose-response table")
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--c1", type=_positive, help="upper bound on perturbed steps (default: the game's)")
     c.add_argument("--c2", type=int, help="lower bound on perturbed steps (default: the game's)")
@@ -191,6 +199,10 @@ def print_summary(summary: dict[str, Any]) -> None:
     if "beats_references" in summary:
         beats = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in summary["beats_references"].items())
         print(f"non-overlapping 95% intervals above the references: {beats}")
+    if "perturbation_validation" in summary:
+        print(f"{summary.get('refit_schedule', '')}; mask re-fits run: {summary.get('refits', '?')}")
+        print("critical-state validation: the final mask against the final attacker")
+        print_validation(summary["perturbation_validation"])
 
 
 @subcommand("eval")
@@ -245,30 +257,64 @@ def cmd_critical(args: argparse.Namespace) -> int:
 
     from arcs.config import AttackConfig, load_config_file
     from arcs.critical.command import run_critical
+    from arcs.critical.settings import MaskSettings
     from arcs.methods.attack import check_config
 
     cfg = AttackConfig.from_dict(load_config_file(args.config) if args.config else {})
-    cfg.method = "baseline1"
+    cfg.method, cfg.extra = "baseline1", {}
     if args.game:
         cfg.game = args.game
     if args.victim:
         cfg.victim = args.victim
-    cfg.steps, cfg.seed = args.steps, args.seed
+    cfg.seed = args.seed
     _apply_ppo_flags(args, cfg)
     check_config(cfg)
-    if args.attacker is not None and not args.attacker.is_file():
-        raise ArcsError(f"attacker file {args.attacker} does not exist")
+    settings = MaskSettings(dense_reward=args.dense_reward)
+    if args.n_steps is not None:  # the mask's own rollout length per env (its default: 256)
+        settings.n_steps = args.n_steps
+    if args.updates is not None:
+        settings.updates = args.updates
+        settings.min_updates = min(settings.min_updates, args.updates)
+    if args.min_updates is not None:
+        settings.min_updates = args.min_updates
+    settings.validate()
     out = args.out or Path("runs") / f"{cfg.game}__critical__s{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
-    s = run_critical(cfg, out, args.attacker, args.episodes, args.c1, args.c2)
-    print(f"mask: mean perturbed steps {s['final_mean_n']:.1f} (bounds {s['c2']}..{s['c1']}), "
-          f"nu1 {s['nu1']:.2f}, nu2 {s['nu2']:.2f}")
-    for k in ("none", "random", "critical"):
-        v = s["validation"][k]
-        iv = v["victim_failure_rate"]
-        print(f"{k:9s} victim failure {iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]  "
-              f"perturbed steps {v['mean_perturbed_steps']:.1f}")
+    s = run_critical(cfg, out, args.attacker, args.episodes, settings, args.c1, args.c2, doses=not args.no_doses)
+    m = s["mask"]
+    print(f"mask against {s['attacker']}: {m['updates']} updates ({m['stopped']}), mean perturbed steps "
+          f"{m['final_mean_n']:.1f} (bounds {s['c2']}..{s['c1']}), \u03bd1 {m['nu1']:.2f}, \u03bd2 {m['nu2']:.2f}")
+    print_validation(s["validation"])
     print(f"run folder: {out}")
+    print(f"report: {out / 'report.md'}")
     return 0
+
+
+def print_validation(table: dict[str, Any]) -> None:
+    """The none / random / critical rows and the dose-response table, with 95% intervals."""
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title="victim failure rate under perturbation (95% Wilson intervals)")
+    for col in ("perturbation", "victim failure [95% CI]", "mean perturbed steps"):
+        t.add_column(col)
+    for k in ("none", "random", "critical"):
+        v = table[k]
+        iv = v["victim_failure_rate"]
+        t.add_row(k, f"{iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]", f"{v['mean_perturbed_steps']:.1f}")
+    Console().print(t)
+    print(f"critical beats random (non-overlapping intervals): {'yes' if table['critical_beats_random'] else 'no'}")
+    rows = table.get("dose_response") or []
+    if rows:
+        d = Table(title="dose-response: victim failure vs perturbed steps per episode")
+        for col in ("n", "critical steps", "critical [95% CI]", "random [95% CI]", "beats"):
+            d.add_column(col)
+        for r in rows:
+            c, rr = r["critical"]["victim_failure_rate"], r["random"]["victim_failure_rate"]
+            d.add_row(str(r["n"]), f"{r['critical']['mean_perturbed_steps']:.1f}",
+                      f"{c['value']:.3f} [{c['low']:.3f}, {c['high']:.3f}]",
+                      f"{rr['value']:.3f} [{rr['low']:.3f}, {rr['high']:.3f}]",
+                      "yes" if r["critical_beats_random"] else "no")
+        Console().print(d)
 
 
 @subcommand("record")

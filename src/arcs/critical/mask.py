@@ -10,7 +10,10 @@ How the penalties enter PPO: N = E[sum_t 1{m_t = 0}] is itself an expected
 return, so the exact policy gradient of g1 + g2 is (d(g1+g2)/dN) * grad N.
 Each perturbed step therefore carries the reward -d(g1+g2)/dN, evaluated at
 the current duals and the last batch's mean N; after every rollout (i.e. before
-every mask update) the duals ascend (see :mod:`arcs.critical.lagrangian`).
+every mask update) the duals ascend (see :mod:`arcs.critical.lagrangian`, which
+also explains why the penalty is taken on the objective's scale).
+
+Budgets, returns and the convergence rule: :class:`arcs.critical.settings.MaskSettings`.
 """
 
 from __future__ import annotations
@@ -28,7 +31,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from arcs.config import PPOConfig
-from arcs.critical.lagrangian import DualState, dg_dn
+from arcs.critical.lagrangian import DualState
+from arcs.critical.settings import MaskSettings
 from arcs.games.base import Outcome
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.ppo import new_model, normalise
@@ -114,6 +118,27 @@ class MaskPolicy:
             probs = self.model.policy.get_distribution(t).distribution.probs[:, 0]
         return probs.cpu().numpy()
 
+    def fast(self) -> Callable[[np.ndarray], float]:
+        """P(pi_M = 0 | one observation) in numpy: the same function, without torch's per-call cost."""
+        policy = self.model.policy
+        layers = [m for m in policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
+        relu = all(isinstance(m, torch.nn.ReLU) for m in policy.mlp_extractor.policy_net
+                   if not isinstance(m, torch.nn.Linear))
+        ws = [(m.weight.detach().numpy().T.astype(np.float64), m.bias.detach().numpy().astype(np.float64))
+              for m in layers]
+        head_w = policy.action_net.weight.detach().numpy().T.astype(np.float64)
+        head_b = policy.action_net.bias.detach().numpy().astype(np.float64)
+        act = (lambda v: np.maximum(v, 0.0)) if relu else np.tanh
+
+        def prob(obs: np.ndarray) -> float:
+            x = self._norm(np.asarray(obs, dtype=np.float32)[None]).astype(np.float64)[0]
+            for w, b in ws:
+                x = act(x @ w + b)
+            logits = x @ head_w + head_b
+            return float(1.0 / (1.0 + np.exp(logits[1] - logits[0])))
+
+        return prob
+
     def save(self, stem: str) -> None:
         import pickle
 
@@ -139,20 +164,41 @@ class MaskTrainResult:
     duals: DualState
     rows: list[dict[str, float]] = field(default_factory=list)
 
+    stopped: str = ""  # why training stopped: "converged", "saturated" or "budget"
+
     def final_mean_n(self, last: int = 3) -> float:
         rows = [r for r in self.rows if r.get("episodes")]
         return float(np.mean([r["mean_n"] for r in rows[-last:]])) if rows else float("nan")
+
+    def final_failure_rate(self, last: int = 10) -> float:
+        rows = [r for r in self.rows if r.get("episodes")]
+        return float(np.mean([r["victim_failure_rate"] for r in rows[-last:]])) if rows else float("nan")
+
+    @property
+    def updates(self) -> int:
+        return len(self.rows)
+
+    def summary(self) -> dict[str, Any]:
+        """Bounds, duals, budget used and final N / failure rate (for JSON and reports)."""
+        d = self.duals
+        return {"c1": d.c1, "c2": d.c2, "d1": d.d1, "d2": d.d2, "nu1": d.nu1, "nu2": d.nu2,
+                "normalised": d.normalised, "nu_max": d.nu_max, "updates": self.updates, "stopped": self.stopped,
+                "final_mean_n": self.final_mean_n(), "final_failure_rate": self.final_failure_rate()}
 
 
 class _DualCallback(BaseCallback):
     """After each rollout: mean N and victim return of finished episodes, dual ascent, new step cost."""
 
-    def __init__(self, duals: DualState, mean_n0: float, log: Callable[[dict], None] | None) -> None:
+    def __init__(self, duals: DualState, mean_n0: float, log: Callable[[dict], None] | None,
+                 stop: _Convergence | None = None) -> None:
         super().__init__()
         self.duals = duals
         self.mean_n = mean_n0
         self.log = log
-        self.rows: list[dict[str, float]] = []
+        self.stop = stop
+        self.stopped = "budget"
+        self._halt = False
+        self.rows: list[dict[str, Any]] = []
         self._ns: list[int] = []
         self._rets: list[float] = []
         self._fails = 0
@@ -161,11 +207,12 @@ class _DualCallback(BaseCallback):
         self._set_cost()
 
     def _set_cost(self) -> None:
-        d = self.duals
-        self.cost = dg_dn(d.nu1, d.nu2, self.mean_n, d.c1, d.c2, d.d1, d.d2)
+        self.cost = self.duals.marginal_cost(self.mean_n)
         self.training_env.env_method("set_step_cost", self.cost)
 
     def _on_step(self) -> bool:
+        if self._halt:
+            return False
         for info in self.locals["infos"]:
             if "n_perturbed" in info:
                 self._ns.append(info["n_perturbed"])
@@ -186,36 +233,77 @@ class _DualCallback(BaseCallback):
         for k in ("mean_n", "nu1", "nu2", "victim_return", "victim_failure_rate"):
             if k in row:
                 self.logger.record(f"mask/{k}", row[k])
+        row["update"] = len(self.rows) + 1
         self.rows.append(row)
         if self.log is not None:
             self.log(row)
         self._ns, self._rets, self._fails = [], [], 0
         self._set_cost()
+        if self.stop is not None:
+            verdict = self.stop.check(self.rows, self.duals)
+            if verdict:
+                self.stopped, self._halt = verdict, True
 
 
-def train_mask(spec: EnvSpec, attacker: SingleAttacker, steps: int, duals: DualState, ppo: PPOConfig,
-               seed: int = 0, include_dense: bool = False, previous: MaskTrainResult | None = None,
+class _Convergence:
+    """The stopping rule of :class:`~arcs.critical.settings.MaskSettings` (over all updates so far)."""
+
+    def __init__(self, settings: MaskSettings, offset: int = 0) -> None:
+        self.s = settings
+        self.offset = offset  # rows of earlier fits that do not count
+        self.best = -np.inf
+        self.best_at = 0
+
+    def check(self, rows: list[dict[str, Any]], duals: DualState) -> str:
+        s = self.s
+        rows = rows[self.offset:]
+        done = [r for r in rows[-s.window:] if r.get("episodes")]
+        if len(rows) < s.window or not done:
+            return ""
+        rate = float(np.mean([r["victim_failure_rate"] for r in done]))
+        n = float(np.mean([r["mean_n"] for r in done]))
+        if rate > self.best + s.tolerance:
+            self.best, self.best_at = rate, len(rows)
+        inside = duals.c2 * 0.9 <= n <= duals.c1 * 1.1
+        if len(rows) < s.min_updates or not inside:
+            return ""
+        if rate >= s.saturation:
+            return "saturated"
+        if len(rows) - self.best_at >= s.patience:
+            return "converged"
+        return ""
+
+
+def train_mask(spec: EnvSpec, attacker: SingleAttacker, duals: DualState, ppo: PPOConfig,
+               settings: MaskSettings | None = None, seed: int = 0, previous: MaskTrainResult | None = None,
                log: Callable[[dict], None] | None = None, tensorboard: str | None = None,
-               init_perturb_prob: float | None = None) -> MaskTrainResult:
-    """Train (or, given ``previous``, re-optimise) pi_M against ``attacker`` for ``steps`` steps.
+               init_perturb_prob: float | None = None, updates: int | None = None) -> MaskTrainResult:
+    """Train (or, given ``previous``, re-optimise) pi_M against ``attacker``.
 
-    A new mask starts by perturbing each step with probability ``init_perturb_prob``
+    A new mask trains for at most ``settings.updates`` PPO updates and stops
+    when converged; a re-fit runs ``settings.refit_updates`` updates.
+    ``updates`` overrides either budget (and then no early stop).  A new mask
+    starts by perturbing each step with probability ``init_perturb_prob``
     (default: the middle of [C2, C1] over the game's step limit).
     """
+    settings = settings or MaskSettings()
+    settings.validate()
     torch.set_num_threads(1)
     game = spec.make_game()
     expected_len = float(game.max_steps)
-    envs = DummyVecEnv([lambda i=i: MaskEnv(spec, attacker, include_dense, seed=seed * 1000 + i)
-                        for i in range(ppo.n_envs)])
-    venv = normalise(envs, ppo)  # the attacker's PPO settings, normalisation included
+    mppo = settings.ppo(ppo)
+    envs = DummyVecEnv([lambda i=i: MaskEnv(spec, attacker, settings.dense_reward, seed=seed * 1000 + i)
+                        for i in range(mppo.n_envs)])
+    venv = normalise(envs, mppo)  # the attacker's PPO settings, normalisation included
     if previous is None:
-        model = new_model(venv, ppo, seed, Path(tensorboard) if tensorboard else None)
+        model = new_model(venv, mppo, seed, Path(tensorboard) if tensorboard else None)
         # Start near the middle of [C2, C1] perturbations per episode instead of perturbing half the steps.
         p0 = init_perturb_prob if init_perturb_prob is not None else \
             float(np.clip(0.5 * (duals.c1 + duals.c2) / expected_len, 0.005, 0.5))
         with torch.no_grad():
             model.policy.action_net.bias.copy_(torch.tensor([np.log(p0), np.log(1 - p0)]))
         mean_n0 = p0 * expected_len
+        budget = updates if updates is not None else settings.updates
     else:
         old = previous.policy
         if old.obs_rms is not None:
@@ -225,7 +313,10 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, steps: int, duals: DualS
         mean_n0 = previous.final_mean_n(1)
         if not np.isfinite(mean_n0):
             mean_n0 = 0.5 * (duals.c1 + duals.c2)
-    cb = _DualCallback(duals, mean_n0, log)
-    model.learn(total_timesteps=steps, callback=cb, reset_num_timesteps=previous is None)
+        budget = updates if updates is not None else settings.refit_updates
+    stop = _Convergence(settings) if previous is None and updates is None else None
+    cb = _DualCallback(duals, mean_n0, log, stop)
+    per_update = mppo.n_steps * mppo.n_envs
+    model.learn(total_timesteps=budget * per_update, callback=cb, reset_num_timesteps=previous is None)
     rows = (previous.rows if previous is not None else []) + cb.rows
-    return MaskTrainResult(MaskPolicy(model, venv.obs_rms), duals, rows)
+    return MaskTrainResult(MaskPolicy(model, venv.obs_rms), duals, rows, stopped=cb.stopped)

@@ -2,14 +2,11 @@
 
 Each rollout, in order:
 1. R_ft is computed for every step with the models as they were before this
-   rollout (so the deviations are out of sample):
-       a^t   = pi_A(O_a^t), the current attacker's deterministic action
-       O~    = P~(O_o^t, A_o^t, a^t)
-       dO    = ||O~ - O_o^{t+1}||_2,   dA = ||pi~_O(O~) - A_o^{t+1}||_2
-       R_ft  = (-dO + dA) * (1 - pi_M(O_o^{t+1}))
-   where (1 - pi_M) is taken as its expectation under the stochastic mask,
-   P(pi_M = 0 | O_o^{t+1}).  Steps whose A_o^{t+1} does not exist (episode end,
-   rollout end) get R_ft = 0.
+   rollout (so the deviations are out of sample), with a^t = pi_A(O_a^t) the
+   current attacker's deterministic action: the paper's form or the
+   counterfactual option, see :mod:`arcs.finetune.reward`.  dO, dA, dO with a
+   neutral attacker action and the action's modelled effect are logged
+   (TensorBoard ``finetune/*`` and the phase's ``metrics.jsonl``).
 2. R_ft is standardised with a running mean and standard deviation of R_ft
    (all steps seen so far), clipped to [-clip, clip], and rescaled to the
    running standard deviation of the per-step rewards R that PPO sees (already
@@ -23,7 +20,9 @@ Each rollout, in order:
 3. P~ and pi~_O are fitted on the rollout (L2 losses).
 4. Every K rollouts (attacker updates) the mask pi_M is re-optimised against
    the current attacker.
-With ``shape=False`` only step 3 runs: the models learn during pre-training.
+With ``shape=False`` only step 3 runs: the models learn during pre-training,
+and the last ``keep`` transitions are kept for the warm start of P~ and pi~_O
+(:meth:`AuxiliaryModels.warm_start`).
 """
 
 from __future__ import annotations
@@ -36,6 +35,7 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 from arcs.finetune.models import AuxiliaryModels, action_features
+from arcs.finetune.reward import diagnostics, fine_tune_terms
 
 
 class RunningScale:
@@ -67,7 +67,8 @@ class CriticalStateCallback(BaseCallback):
     def __init__(self, models: AuxiliaryModels, prob_perturb: Callable[[np.ndarray], np.ndarray] | None,
                  lam: float = 0.3, clip: float = 5.0, refit_every: int = 10,
                  refit_mask: Callable[[Any], Callable[[np.ndarray], np.ndarray]] | None = None,
-                 shape: bool = True, log: Callable[[dict], None] | None = None) -> None:
+                 shape: bool = True, log: Callable[[dict], None] | None = None, form: str = "paper",
+                 neutral_action: np.ndarray | None = None, keep: int = 0) -> None:
         super().__init__()
         self.models = models
         self.prob_perturb = prob_perturb
@@ -76,9 +77,15 @@ class CriticalStateCallback(BaseCallback):
         self.refit_mask = refit_mask
         self.shape = shape
         self.log = log
+        self.form = form
+        self.neutral_action = neutral_action
+        self.keep = keep
+        self.kept: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []  # for the warm start
         self.scale = RunningScale()
         self.reward_scale = RunningScale()  # per-step rewards R as PPO sees them
         self.updates = 0
+        self.refits = 0
+        self.updates_since_refit = 0
         self.rows: list[dict[str, float]] = []
         self._buf: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
@@ -111,23 +118,34 @@ class CriticalStateCallback(BaseCallback):
             shaped = z * parts["valid"] * self.reward_scale.std
             buf.rewards[:steps] += self.lam * shaped.astype(np.float32)
             buf.compute_returns_and_advantage(last_values=self.locals["values"], dones=self.locals["dones"])
-            row.update(r_ft_mean=float(r_ft[parts["valid"]].mean()), r_ft_added_std=float(self.lam * shaped.std()),
-                       reward_std=self.reward_scale.std,
-                       delta_obs=parts["delta_obs"], delta_act=parts["delta_act"],
+            row.update(parts["diagnostics"])
+            row.update(r_ft_added_std=float(self.lam * shaped.std()), reward_std=self.reward_scale.std,
                        mask_perturb_prob=parts["mask_prob"])
         stats = self.models.fit(flat(vo), flat(va), taken, flat(vn))
         row.update(transition_loss=stats.transition_loss, transition_baseline=stats.transition_baseline,
                    policy_loss=stats.policy_loss, policy_baseline=stats.policy_baseline)
+        if self.keep:
+            self.kept.append((flat(vo), flat(va), taken.copy(), flat(vn)))
+            while sum(len(k[0]) for k in self.kept) - len(self.kept[0][0]) >= self.keep:
+                self.kept.pop(0)
         self.updates += 1
+        self.updates_since_refit += 1
         if self.shape and self.refit_mask is not None and self.updates % self.refit_every == 0:
-            self.prob_perturb = self.refit_mask(self.model)
-            row["mask_refit"] = 1.0
+            self.refit()
+            row["mask_refit"] = float(self.refits)
         for k, v in row.items():
             if k != "timesteps":
                 self.logger.record(f"finetune/{k}", v)
         self.rows.append(row)
         if self.log is not None:
             self.log(row)
+
+    def refit(self) -> None:
+        """Re-optimise pi_M against the current attacker now."""
+        assert self.refit_mask is not None
+        self.prob_perturb = self.refit_mask(self.model)
+        self.refits += 1
+        self.updates_since_refit = 0
 
     def _fine_tune_reward(self, vo: np.ndarray, va: np.ndarray, vn: np.ndarray, done: np.ndarray,
                           attacker_obs: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
@@ -137,18 +155,24 @@ class CriticalStateCallback(BaseCallback):
             obs_t = torch.as_tensor(attacker_obs.reshape(steps * n_envs, -1), dtype=torch.float32)
             mean_action = policy._predict(obs_t, deterministic=True).cpu().numpy()
         flat = lambda x: x.reshape(steps * n_envs, *x.shape[2:])  # noqa: E731
+        neutral = np.broadcast_to(self._neutral(mean_action), mean_action.shape)
         pred_next = self.models.predict_next_obs(flat(vo), flat(va), mean_action)
-        d_obs = np.linalg.norm(pred_next - flat(vn), axis=1).reshape(steps, n_envs)
+        pred_next0 = self.models.predict_next_obs(flat(vo), flat(va), neutral)
         pred_act = self.models.predict_victim_action(pred_next)
+        pred_act0 = self.models.predict_victim_action(pred_next0)
         # A_o^{t+1}: the victim's action one step later in the same episode.
         next_act = np.zeros_like(va)
         next_act[:-1] = va[1:]
         valid = np.zeros((steps, n_envs), dtype=bool)
         valid[:-1] = ~done[:-1]
         target = action_features(self.models.victim_space, flat(next_act))
-        d_act = np.linalg.norm(pred_act - target, axis=1).reshape(steps, n_envs)
         mask_prob = np.asarray(self.prob_perturb(flat(vn))).reshape(steps, n_envs)
-        r_ft = (-d_obs + d_act) * mask_prob * valid
-        return r_ft, {"valid": valid, "delta_obs": float(d_obs[valid].mean()) if valid.any() else 0.0,
-                      "delta_act": float(d_act[valid].mean()) if valid.any() else 0.0,
-                      "mask_prob": float(mask_prob.mean())}
+        shape = (steps, n_envs, -1)
+        terms = fine_tune_terms(pred_next.reshape(shape), pred_next0.reshape(shape), vn, pred_act.reshape(shape),
+                                pred_act0.reshape(shape), target.reshape(shape), mask_prob, valid, self.form)
+        return terms.r_ft, {"valid": valid, "diagnostics": diagnostics(terms), "mask_prob": float(mask_prob.mean())}
+
+    def _neutral(self, mean_action: np.ndarray) -> np.ndarray:
+        if self.neutral_action is not None:
+            return np.asarray(self.neutral_action, dtype=mean_action.dtype)
+        return np.zeros(mean_action.shape[1:], dtype=mean_action.dtype)

@@ -133,3 +133,55 @@ class AuxiliaryModels:
         p_loss = float(((self.predict_victim_action(obs) - target) ** 2).sum(axis=1).mean())
         p_base = float(((target - target.mean(axis=0)) ** 2).sum(axis=1).mean())
         return FitStats(t_loss, p_loss, t_base, p_base)
+
+
+@dataclass
+class WarmStart:
+    """What the warm start did: transitions used, epochs run, held-out losses before and after."""
+
+    transitions: int
+    epochs: int
+    before: FitStats
+    after: FitStats
+
+    def as_dict(self) -> dict[str, object]:
+        from dataclasses import asdict
+
+        return {"transitions": self.transitions, "epochs": self.epochs, "held_out_before": asdict(self.before),
+                "held_out_after": asdict(self.after)}
+
+
+def warm_start(models: AuxiliaryModels, batches: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+               max_epochs: int = 30, patience: int = 3, holdout: float = 0.1, seed: int = 0) -> WarmStart | None:
+    """Fit P~ and pi~_O on the pre-training rollouts until the held-out loss stops improving.
+
+    Online fitting during pre-training sees each rollout for two epochs only;
+    fine-tuning reads dO as "the deviation the attacker's action causes", which
+    only holds once P~ is fitted well, so before fine-tuning both models train
+    on the kept transitions (the last ones of pre-training), a random tenth
+    held out, for at most ``max_epochs`` epochs with early stopping.
+    """
+    if not batches:
+        return None
+    vo, va, aa, vn = (np.concatenate([b[k] for b in batches]) for k in range(4))
+    n = len(vo)
+    idx = np.random.default_rng(seed).permutation(n)
+    n_val = max(1, int(holdout * n))
+    val, tr = idx[:n_val], idx[n_val:]
+
+    def score(s: FitStats) -> float:
+        return s.transition_loss / max(s.transition_baseline, 1e-12) + s.policy_loss / max(s.policy_baseline, 1e-12)
+
+    before = models.evaluate(vo[val], va[val], aa[val], vn[val])
+    best, since, epochs = score(before), 0, 0
+    for _ in range(max_epochs):
+        models.fit(vo[tr], va[tr], aa[tr], vn[tr], epochs=1)
+        epochs += 1
+        now = score(models.evaluate(vo[val], va[val], aa[val], vn[val]))
+        if now < best - 1e-4:
+            best, since = now, 0
+        else:
+            since += 1
+            if since >= patience:
+                break
+    return WarmStart(n, epochs, before, models.evaluate(vo[val], va[val], aa[val], vn[val]))

@@ -5,7 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from arcs.reports.plots import plot_learning_curves, plot_mask
+from arcs.reports.critical_report import mask_lines, validation_lines
+from arcs.reports.plots import plot_dose_response, plot_learning_curves, plot_mask
 from arcs.runs.folder import RunFolder
 
 
@@ -20,7 +21,10 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
                                   (f"{label}CS fine-tuning", folder.path / "cs", summary["pretrain_steps"])],
                          folder.path / "learning_curves.png")
     plot_mask(RunFolder(folder.path / "mask").metrics(), folder.path / "mask_training.png",
-              summary["mask"]["c1"], summary["mask"]["c2"])
+              summary["mask"]["c1"], summary["mask"]["c2"], "mask against the pre-trained attacker")
+    plot_dose_response(summary["perturbation_validation"].get("dose_response") or [],
+                       folder.path / "dose_response.png", summary["mask"]["c1"], summary["mask"]["c2"],
+                       "final mask against the final attacker")
     lines = [f"# arcs report: {summary['method']} on {folder.config()['game']}", "",
              f"Victim: `{summary['victim']}`. Reward: `{summary['reward']}`. Pre-training "
              f"{summary['pretrain_steps']} steps, then {summary['finetune_steps']} more steps plain or with "
@@ -33,17 +37,43 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
                      f"{r['attacker_crashes']} |")
     lines += ["", f"CS minus plain (same total steps): {summary['cs_minus_plain']:+.3f}", "",
               "![learning curves](learning_curves.png)", ""]
-    m = summary["mask"]
-    lines += ["## Critical states", "",
-              f"Mask bounds C2 = {m['c2']}, C1 = {m['c1']} perturbed steps per episode, d1 = {m['d1']}, "
-              f"d2 = {m['d2']}. Final mean N = {m['final_mean_n']}, nu1 = {m['nu1']:.3f}, nu2 = {m['nu2']:.3f}.",
-              "", "![mask training](mask_training.png)", "",
-              "Perturbation validation (victim failure rate against the final attacker):", "",
-              "| perturbation | victim failure rate [95% CI] | mean perturbed steps |", "|---|---|---|"]
+    lines += ["The curves are the *training* success rate of each rollout: the stochastic policy on its training "
+              "episodes (with R_ft added during CS fine-tuning only to the reward, not to this rate). The table is "
+              "the deterministic policy on the evaluation seeds, so the two can differ; the table is the result.",
+              ""]
+    lines += ["## Critical states", "", "### The mask against the pre-trained attacker", "",
+              *mask_lines(summary["mask"]), "", "![mask training](mask_training.png)", "",
+              *validation_lines(summary["perturbation_validation_pre"], f"the pre-trained attacker "
+                                f"({summary['labels']['pre']})"), ""]
+    final = summary["mask_final"]
+    lines += ["### Fine-tuning and the final mask", "",
+              f"{summary['refit_schedule']}; re-fits run: {summary['refits']} (the last against the final "
+              f"attacker, {final['updates']} mask updates in all). R_ft: the {summary['rft']} form, "
+              f"lambda = {summary['lam']}.", ""]
+    d = summary.get("finetune_diagnostics") or {}
+    if d:
+        lines += ["R_ft's terms, mean over fine-tuning's rollouts: "
+                  f"dO = {d.get('delta_obs', float('nan')):.3f} (with a neutral attacker action "
+                  f"{d.get('delta_obs_neutral', float('nan')):.3f}, so the policy's action explains "
+                  f"{100 * d.get('delta_obs_explained', float('nan')):.1f}% of it), "
+                  f"dA = {d.get('delta_act', float('nan')):.3f}, dA > dO in "
+                  f"{100 * d.get('frac_delta_act_above_delta_obs', float('nan')):.1f}% of steps; the modelled "
+                  f"effect of the action on the victim's next observation "
+                  f"{d.get('action_effect_obs', float('nan')):.3f} and action "
+                  f"{d.get('action_effect_act', float('nan')):.3f}.", ""]
+    w = summary.get("warm_start")
+    if w:
+        a, b = w["held_out_after"], w["held_out_before"]
+        lines += [f"P~ and pi~_O were warm-started on {w['transitions']} pre-training transitions ({w['epochs']} "
+                  f"epochs): held-out P~ loss {b['transition_loss']:.4f} -> {a['transition_loss']:.4f} (constant "
+                  f"predictor {a['transition_baseline']:.4f}), pi~_O loss {b['policy_loss']:.4f} -> "
+                  f"{a['policy_loss']:.4f} (constant {a['policy_baseline']:.4f}).", ""]
     pv = summary["perturbation_validation"]
-    for k in ("none", "random", "critical"):
-        lines.append(f"| {k} | {_fmt(pv[k]['victim_failure_rate'])} | {pv[k]['mean_perturbed_steps']:.1f} |")
-    lines += ["", f"Critical beats random with non-overlapping intervals: {pv['critical_beats_random']}."]
+    lines += [*validation_lines(pv, f"the final attacker ({summary['labels']['cs']}), with the mask re-fitted "
+                                f"against it", "dose_response.png"), "",
+              "The \"none\" row replays the final attacker's own evaluation episodes (same seeds), so it matches "
+              f"its success rate above ({summary['results'][summary['labels']['cs']]['success_rate']['value']:.3f}) "
+              "up to the float rounding of the exported policy.", ""]
     if "selected_reward" in summary:
         lines += ["", "## Selected reward", "", f"`{summary['selected_reward']}`", "", "```python",
                   Path(summary["selected_reward"]).read_text().rstrip(), "```"]

@@ -9,19 +9,23 @@ reached.
 from __future__ import annotations
 
 import pickle
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import gymnasium as gym
+import numpy as np
 
 from arcs.config import AttackConfig
 from arcs.critical.lagrangian import DualState
 from arcs.critical.mask import MaskPolicy, MaskTrainResult, train_mask
 from arcs.finetune.callback import CriticalStateCallback
-from arcs.finetune.models import AuxiliaryModels
+from arcs.finetune.models import AuxiliaryModels, warm_start
 from arcs.games.base import Game
 from arcs.methods.cs.settings import CSSettings
 from arcs.methods.training import env_spec
-from arcs.runs.folder import RunFolder
+from arcs.runs.folder import RunFolder, read_json, write_json
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.policies import SingleAttacker, attacker_function
 from arcs.train.ppo import load_attacker, save_attacker, train
@@ -58,7 +62,18 @@ class CSRun:
         return EnvSpec(s.game, s.victim, s.reward, s.victim_stochastic, s.game_kwargs, record_victim=True)
 
     def new_duals(self) -> DualState:
-        return DualState(c1=self.c1, c2=self.c2, d1=self.settings.d1, d2=self.settings.d2)
+        s = self.settings
+        return DualState(c1=self.c1, c2=self.c2, d1=s.d1, d2=s.d2, normalised=s.mask_normalised_penalty,
+                         nu_max=s.mask_nu_max)
+
+    @property
+    def neutral_action(self) -> np.ndarray:
+        """The attacker action that stands for "no influence" in R_ft's diagnostics: zero, or the first
+        discrete action (IDLE in the highway games)."""
+        space = self.game.attacker_action_space
+        if isinstance(space, gym.spaces.Discrete):
+            return np.asarray(space.start)
+        return np.clip(np.zeros(space.shape, dtype=np.float32), space.low, space.high)
 
     def attacker(self, files: AttackerFiles) -> SingleAttacker:
         """A saved attacker as a fast single-observation callable."""
@@ -90,7 +105,8 @@ class AttackerFiles:
 @dataclass
 class Pretrained:
     attacker: AttackerFiles
-    models_path: Path  # P~ and pi~_O after pre-training (pickled AuxiliaryModels)
+    models_path: Path  # P~ and pi~_O after pre-training and the warm start (pickled AuxiliaryModels)
+    warm_start: dict[str, Any] | None
 
 
 @dataclass
@@ -102,8 +118,10 @@ class InitialMask:
 @dataclass
 class FineTuned:
     attacker: AttackerFiles
-    mask: MaskPolicy  # the mask trained against the final attacker (or the initial one if never refit)
+    mask: MaskTrainResult  # the mask re-fitted against the final attacker
     rows: list[dict[str, Any]]
+    refits: int  # re-fits during fine-tuning, the final one included
+    schedule: str  # what the budget allowed, in words
 
 
 def _mark_done(phase: RunFolder, **info: Any) -> None:
@@ -112,42 +130,51 @@ def _mark_done(phase: RunFolder, **info: Any) -> None:
 
 
 def pretrain(run: CSRun) -> Pretrained:
-    """``pre/``: train the attacker on R for ``steps`` while P~ and pi~_O learn online."""
-    cfg, game = run.cfg, run.game
+    """``pre/``: train the attacker on R for ``steps`` while P~ and pi~_O learn online; then warm-start
+    both models on the last pre-training rollouts."""
+    cfg, game, s = run.cfg, run.game, run.settings
     pre, done = run.phase("pre")
     models_path = pre.path / "aux_models.pkl"
     if not done:
         models = AuxiliaryModels(game.victim_observation_space.shape[0], game.victim_action_space,
                                  game.attacker_action_space, seed=cfg.seed)
-        fit = CriticalStateCallback(models, None, shape=False)
+        fit = CriticalStateCallback(models, None, shape=False, keep=s.warm_start_transitions)
         result = train(run.recording_spec, cfg.ppo, cfg.steps, cfg.seed, run=pre, resume=run.resume,
                        checkpoint_every=cfg.checkpoint_every, extra_callbacks=[fit], print_every=5,
                        label=f"[{run.label} pre] ", tb_name="pre")
         save_attacker(result, pre.path)
+        warm = warm_start(models, fit.kept, max_epochs=s.warm_start_epochs, seed=cfg.seed) \
+            if s.warm_start_epochs > 0 else None
         with open(models_path, "wb") as f:
             pickle.dump(models, f)
-        pre.write("aux_fit.json", fit.rows)
+        pre.write("aux_fit.json", {"online": fit.rows, "warm_start": warm.as_dict() if warm else None})
         _mark_done(pre, timesteps=result.timesteps)
-    return Pretrained(AttackerFiles.of(pre), models_path)
+    fit_info = pre.read("aux_fit.json")
+    warm_info = fit_info.get("warm_start") if isinstance(fit_info, dict) else None
+    return Pretrained(AttackerFiles.of(pre), models_path, warm_info)
+
+
+def _save_mask(res: MaskTrainResult, folder: Path, stem: str) -> None:
+    res.policy.save(str(folder / stem))
+    write_json(folder / f"{stem}_duals.json", {**res.duals.to_dict(), "rows": res.rows, "stopped": res.stopped})
+
+
+def _load_mask(folder: Path, stem: str) -> MaskTrainResult:
+    saved = read_json(folder / f"{stem}_duals.json")
+    duals = DualState.from_dict(saved)
+    return MaskTrainResult(MaskPolicy.load(str(folder / stem)), duals, list(saved["rows"]), saved["stopped"])
 
 
 def train_initial_mask(run: CSRun, pre: Pretrained) -> InitialMask:
     """``mask/``: train pi_M against the pre-trained attacker (Theorem 2 penalties, real duals)."""
     cfg, s = run.cfg, run.settings
     mask_dir, done = run.phase("mask")
-    duals = run.new_duals()
     if not done:
-        assert s.mask_steps is not None
-        mres = train_mask(run.spec, run.attacker(pre.attacker), s.mask_steps, duals, cfg.ppo, seed=cfg.seed,
-                          log=mask_dir.append_metrics)
-        mres.policy.save(str(mask_dir.path / "mask"))
-        mask_dir.write("duals.json", {"nu1": duals.nu1, "nu2": duals.nu2, "c1": run.c1, "c2": run.c2,
-                                      "history": duals.history})
-        _mark_done(mask_dir, mean_n=mres.final_mean_n())
-    mask = MaskPolicy.load(str(mask_dir.path / "mask"))
-    saved = mask_dir.read("duals.json")
-    duals.nu1, duals.nu2, duals.history = saved["nu1"], saved["nu2"], list(saved["history"])
-    return InitialMask(MaskTrainResult(mask, duals, mask_dir.metrics()), mask_dir)
+        mres = train_mask(run.spec, run.attacker(pre.attacker), run.new_duals(), cfg.ppo, s.mask(), seed=cfg.seed,
+                          log=mask_dir.append_metrics, tensorboard=str(mask_dir.tensorboard))
+        _save_mask(mres, mask_dir.path, "mask")
+        _mark_done(mask_dir, mean_n=mres.final_mean_n(), updates=mres.updates, stopped=mres.stopped)
+    return InitialMask(_load_mask(mask_dir.path, "mask"), mask_dir)
 
 
 def continue_plain(run: CSRun, pre: Pretrained) -> AttackerFiles:
@@ -165,35 +192,47 @@ def continue_plain(run: CSRun, pre: Pretrained) -> AttackerFiles:
     return AttackerFiles.of(plain)
 
 
-def finetune(run: CSRun, pre: Pretrained, initial: InitialMask) -> FineTuned:
-    """``cs/``: continue the pre-trained attacker on R + lambda * R_ft, re-optimising pi_M every K updates."""
+def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[str], None] = print) -> FineTuned:
+    """``cs/``: continue the pre-trained attacker on R + lambda * R_ft, re-fitting pi_M every K updates
+    and once more against the final attacker, so the mask validated at the end is the final attacker's."""
     cfg, s, game = run.cfg, run.settings, run.game
     ft, done = run.phase("cs")
-    final_stem = ft.path / "mask_final"
+    schedule = s.schedule(cfg.ppo)
     if not done:
+        say(f"[{run.label} cs] {schedule.message()}")
         with open(pre.models_path, "rb") as f:
             models = pickle.load(f)
-        state = {"result": initial.result}
+        # a resumed phase continues from the mask of its last re-fit
+        latest = _load_mask(ft.path, "mask_latest") if (ft.path / "mask_latest_duals.json").is_file() \
+            else initial.result
+        state = {"result": latest, "refits": int(ft.read("refits.json")["refits"])
+                 if (ft.path / "refits.json").is_file() else 0}
 
         def refit(model: Any):
             vecnorm = model.get_env()
             att = attacker_function(model, vecnorm, game.attacker_action_space)
-            assert s.mask_refit_steps is not None
-            res = train_mask(run.spec, att, s.mask_refit_steps, state["result"].duals, cfg.ppo,
-                             seed=cfg.seed + 2, previous=state["result"],
-                             log=lambda row: ft.append_jsonl("mask_refits.jsonl", row))
+            res = train_mask(run.spec, att, state["result"].duals, cfg.ppo, s.mask(), seed=cfg.seed + 2,
+                             previous=state["result"],
+                             log=lambda row: ft.append_jsonl("mask_refits.jsonl",
+                                                             {**row, "refit": state["refits"] + 1}))
             state["result"] = res
+            state["refits"] += 1
+            _save_mask(res, ft.path, "mask_latest")
+            ft.write("refits.json", {"refits": state["refits"], "attacker_timesteps": int(model.num_timesteps)})
             return res.policy.prob_perturb
 
-        cb = CriticalStateCallback(models, initial.result.policy.prob_perturb, lam=s.lam, clip=s.clip,
-                                   refit_every=s.refit_every, refit_mask=refit, shape=True)
+        cb = CriticalStateCallback(models, latest.policy.prob_perturb, lam=s.lam, clip=s.clip,
+                                   refit_every=schedule.every, refit_mask=refit, shape=True,
+                                   log=ft.append_metrics, form=s.rft, neutral_action=run.neutral_action)
         assert s.finetune_steps is not None
         result = train(run.recording_spec, cfg.ppo, s.finetune_steps, cfg.seed + 1, run=ft, resume=run.resume,
                        checkpoint_every=cfg.checkpoint_every, init_from=(pre.attacker.model, pre.attacker.norm),
                        extra_callbacks=[cb], print_every=5, label=f"[{run.label} cs] ", tb_name="cs")
         save_attacker(result, ft.path)
-        state["result"].policy.save(str(final_stem))
+        refit(result.model)  # the mask of the final validation is trained against the final attacker
+        _save_mask(state["result"], ft.path, "mask_final")
         ft.write("finetune.json", cb.rows)
-        _mark_done(ft, timesteps=result.timesteps)
-    mask = MaskPolicy.load(str(final_stem)) if Path(f"{final_stem}.zip").is_file() else initial.result.policy
-    return FineTuned(AttackerFiles.of(ft), mask, ft.read("finetune.json"))
+        _mark_done(ft, timesteps=result.timesteps, refits=state["refits"], schedule=schedule.message())
+    info = ft.read("done.json")
+    return FineTuned(AttackerFiles.of(ft), _load_mask(ft.path, "mask_final"), ft.read("finetune.json"),
+                     int(info.get("refits", 0)), str(info.get("schedule", schedule.message())))

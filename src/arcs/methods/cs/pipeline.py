@@ -16,8 +16,10 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from arcs.config import AttackConfig
-from arcs.critical.validate import validate
+from arcs.critical.validate import default_doses, validate
 from arcs.methods.cs.phases import (
     AttackerFiles,
     CSRun,
@@ -35,25 +37,40 @@ from arcs.reports.cs_report import write_report
 from arcs.runs.folder import RunFolder
 
 
+def _finetune_diagnostics(rows: list[dict[str, Any]]) -> dict[str, float]:
+    """Means over fine-tuning's rollouts of R_ft's terms (dO, dA, dO with a neutral action, ...)."""
+    keys = ("delta_obs", "delta_act", "delta_obs_neutral", "delta_obs_explained", "action_effect_obs",
+            "action_effect_act", "frac_delta_act_above_delta_obs", "r_ft_mean", "transition_loss",
+            "transition_baseline", "policy_loss", "policy_baseline")
+    return {k: float(np.mean([r[k] for r in rows if k in r])) for k in keys if any(k in r for r in rows)}
+
+
 def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerFiles,
              ft: FineTuned) -> dict[str, Any]:
-    """Success of the three attackers (same episodes), validation of the final mask, the summary."""
+    """Success of the three attackers (same episodes), both masks validated, the summary.
+
+    The final mask (re-fitted against the final attacker) is validated against
+    that attacker on the evaluation's own episode seeds, so its "none" row is
+    the CS attacker's own evaluation up to the float rounding of the exported
+    policy; the initial mask is validated against the pre-trained attacker.
+    """
     cfg, s, label = run.cfg, run.settings, run.label
     evals = {
         "pre": evaluate_with_references(cfg, pre.attacker.model, pre.attacker.norm),
         "plain": evaluate_with_references(cfg, plain.model, plain.norm, ()),
         "cs": evaluate_with_references(cfg, ft.attacker.model, ft.attacker.norm, ()),
     }
-    table2 = validate(run.spec, run.attacker(ft.attacker), ft.mask, s.validation_episodes,
-                      seed=cfg.eval_seed + 40_000)
+    doses = default_doses(run.c1, run.c2) if s.validation_doses else None
+    table2 = validate(run.spec, run.attacker(ft.attacker), ft.mask.policy, s.validation_episodes,
+                      seed=cfg.eval_seed, doses=doses)
+    table2_pre = validate(run.spec, run.attacker(pre.attacker), initial.result.policy, s.validation_episodes,
+                          seed=cfg.eval_seed)
     assert s.finetune_steps is not None
     results = dict(evals["pre"]["results"])
     results[f"{label} ({cfg.steps} steps)"] = results.pop("attacker")
     total = cfg.steps + s.finetune_steps
     results[f"{label} ({total} steps)"] = evals["plain"]["results"]["attacker"]
     results[f"{label}CS ({total} steps)"] = evals["cs"]["results"]["attacker"]
-    mask_rows = [r for r in initial.folder.metrics() if r.get("episodes")]
-    duals = initial.result.duals
     summary: dict[str, Any] = {
         "method": cfg.method, "reward": run.reward, "victim": evals["pre"]["victim"], "episodes": cfg.eval_episodes,
         "pretrain_steps": cfg.steps, "finetune_steps": s.finetune_steps, "results": results,
@@ -61,11 +78,14 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
         - results[f"{label} ({total} steps)"]["success_rate"]["value"],
         "labels": {"pre": f"{label} ({cfg.steps} steps)", "plain": f"{label} ({total} steps)",
                    "cs": f"{label}CS ({total} steps)"},
-        "mask": {"c1": run.c1, "c2": run.c2, "d1": s.d1, "d2": s.d2,
-                 "final_mean_n": float(sum(r["mean_n"] for r in mask_rows[-3:]) / max(len(mask_rows[-3:]), 1))
-                 if mask_rows else None,
-                 "nu1": duals.nu1, "nu2": duals.nu2},
+        "rft": s.rft, "lam": s.lam,
+        "mask": initial.result.summary(),
+        "mask_final": ft.mask.summary(),
+        "refits": ft.refits, "refit_schedule": ft.schedule,
+        "warm_start": pre.warm_start,
+        "finetune_diagnostics": _finetune_diagnostics(ft.rows),
         "perturbation_validation": table2,
+        "perturbation_validation_pre": table2_pre,
         "timesteps": total,
     }
     if run.reward.startswith("file:"):

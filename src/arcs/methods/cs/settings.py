@@ -5,36 +5,91 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from arcs.config import AttackConfig
-from arcs.methods.settings import MethodSettings, SearchSettings
+from arcs.config import AttackConfig, PPOConfig
+from arcs.critical.settings import MaskSettings
+from arcs.errors import ArcsError
+from arcs.finetune.reward import RFT_FORMS
+from arcs.methods.settings import MethodSettings, SearchSettings, check_positive
 
 
 @dataclass
 class CSSettings(MethodSettings):
-    """The paper's CS defaults; C1/C2 default to the game's, budgets to fractions of ``steps``."""
+    """The paper's CS defaults (lambda, K, C1/C2 from the game, d1 = d2 = 5), and how the mask learns.
+
+    The mask's budgets are PPO updates (see :class:`arcs.critical.settings.MaskSettings`):
+    ``mask_updates`` at most for the first mask (it stops when converged), and
+    ``mask_refit_updates`` for each re-fit during fine-tuning.  ``refit_every``
+    (K) defaults to the paper's 10, lowered when the fine-tuning budget would
+    give fewer than two re-fits (the run says so).
+    """
 
     finetune_steps: int | None = None  # attacker steps after pre-training (default steps // 2)
-    mask_steps: int | None = None  # initial mask training (default steps // 2)
-    mask_refit_steps: int | None = None  # each re-optimisation of the mask (default steps // 5)
     lam: float = 0.3  # lambda: weight of R_ft
-    refit_every: int = 10  # K: re-optimise pi_M every K attacker updates
+    refit_every: int | None = None  # K (default: 10, or less so that the mask is re-fitted at least twice)
+    rft: str = "paper"  # paper | counterfactual (see arcs.finetune.reward)
     c1: int | None = None
     c2: int | None = None
     d1: float = 5.0
     d2: float = 5.0
     clip: float = 5.0
+    mask_updates: int = 150
+    mask_min_updates: int = 30
+    mask_refit_updates: int = 20
+    mask_n_steps: int = 256
+    mask_dense_reward: bool = False
+    mask_normalised_penalty: bool = True
+    mask_nu_max: float | None = 1.0
+    warm_start_epochs: int = 30  # P~ and pi~_O on the pre-training rollouts before fine-tuning (0: none)
+    warm_start_transitions: int = 65_536
     validation_episodes: int = 200
+    validation_doses: bool = True  # the dose-response table
 
     def resolve(self, cfg: AttackConfig) -> CSSettings:
         out = dataclasses.replace(self)
-        # Budgets default to fractions of the pre-training budget (the paper gives none).
+        # The fine-tuning budget defaults to half the pre-training budget (the paper gives none).
         if out.finetune_steps is None:
             out.finetune_steps = max(cfg.steps // 2, 1)
-        if out.mask_steps is None:
-            out.mask_steps = max(cfg.steps // 2, 1)
-        if out.mask_refit_steps is None:
-            out.mask_refit_steps = max(cfg.steps // 5, 1)
+        if out.rft not in RFT_FORMS:
+            raise ArcsError(f"setting rft must be one of {', '.join(RFT_FORMS)}, got {out.rft!r}")
+        check_positive(out, ("finetune_steps", "refit_every", "validation_episodes"), "cs")
+        self.mask().validate()
         return out
+
+    def mask(self) -> MaskSettings:
+        """The mask's training settings."""
+        return MaskSettings(updates=self.mask_updates, min_updates=min(self.mask_min_updates, self.mask_updates),
+                            refit_updates=self.mask_refit_updates, n_steps=self.mask_n_steps,
+                            dense_reward=self.mask_dense_reward, normalised_penalty=self.mask_normalised_penalty,
+                            nu_max=self.mask_nu_max)
+
+    def schedule(self, ppo: PPOConfig) -> RefitSchedule:
+        """How many attacker updates fine-tuning has, K, and how many re-fits that gives."""
+        assert self.finetune_steps is not None
+        updates = -(-self.finetune_steps // (ppo.n_steps * ppo.n_envs))
+        if self.refit_every is not None:
+            k = self.refit_every
+        else:
+            k = PAPER_K if updates // PAPER_K >= 2 else max(1, updates // 2)
+        return RefitSchedule(updates, k, updates // k, self.refit_every is None and k != PAPER_K)
+
+
+PAPER_K = 10
+
+
+@dataclass(frozen=True)
+class RefitSchedule:
+    updates: int  # attacker updates in fine-tuning
+    every: int  # K
+    refits: int  # during fine-tuning (a final re-fit against the final attacker follows if the last was earlier)
+    lowered: bool  # K below the paper's 10 so that the mask is re-fitted at least twice
+
+    def message(self) -> str:
+        text = f"fine-tuning: {self.updates} attacker updates, mask re-fitted every {self.every} ({self.refits} times)"
+        if self.lowered:
+            text += f"; K lowered from the paper's {PAPER_K}, which would re-fit {self.updates // PAPER_K} times"
+        elif self.refits < 2:
+            text += "; this budget is too short for two re-fits: raise finetune_steps or lower refit_every"
+        return text
 
 
 @dataclass

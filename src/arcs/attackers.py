@@ -1,0 +1,112 @@
+"""Attackers by name, wherever a command takes one (``arcs critical``, ``arcs eval``, ``arcs record``).
+
+A spec is one of:
+
+- ``zero`` / ``random``: the reference attackers;
+- ``scripted:NAME``: a hand-written player of the game (``arcs games GAME`` lists them);
+- a run folder: its final attacker (``cs/`` for the CS methods and ``arcs``), or the
+  attacker of one phase with ``phase`` (``pre``, ``plain``, ``cs``);
+- a path to an attacker ``.zip`` (its ``vecnormalize.pkl`` beside it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from arcs.errors import ArcsError
+from arcs.games.builtin.scripted import SCRIPTED
+from arcs.victims.base import sample_uniform
+
+SingleAttacker = Callable[[np.ndarray], np.ndarray]  # one observation -> one action
+BatchAttacker = Callable[[np.ndarray], np.ndarray]  # observations (n, d) -> actions (n, ...)
+
+REFERENCE_NAMES = ("zero", "random")
+PHASES = ("pre", "plain", "cs")
+
+
+@dataclass
+class Attacker:
+    """A resolved attacker: what it is, and its single-observation and batched forms."""
+
+    label: str
+    single: SingleAttacker
+    batch: BatchAttacker
+    model_path: Path | None = None  # set for trained attackers
+
+
+def scripted_names(game: str) -> list[str]:
+    return sorted(SCRIPTED.get(game, {}))
+
+
+def run_attacker_files(run: Path, phase: str | None = None) -> tuple[Path, Path]:
+    """(attacker.zip, vecnormalize.pkl) of a run folder: its final attacker, or a phase's."""
+    if phase is not None:
+        if phase not in PHASES:
+            raise ArcsError(f"unknown phase {phase!r}; phases: {', '.join(PHASES)}")
+        candidates = [run / phase]
+    else:
+        candidates = [run / "cs", run]  # a CS run's final attacker is the fine-tuned one
+    for folder in candidates:
+        if (folder / "attacker.zip").is_file():
+            return folder / "attacker.zip", folder / "vecnormalize.pkl"
+    what = f"phase {phase!r} of " if phase else ""
+    raise ArcsError(f"{what}{run} has no attacker.zip yet (unfinished run? resume it with "
+                    f"arcs attack --resume --out {run})")
+
+
+def _batched(single: SingleAttacker) -> BatchAttacker:
+    return lambda obs: np.stack([single(o) for o in obs])
+
+
+def _trained(model_path: Path, norm_path: Path | None, space: gym.spaces.Space, deterministic: bool,
+             seed: int) -> Attacker:
+    from arcs.evaluation.evaluate import sb3_policy
+    from arcs.train.policies import attacker_function
+    from arcs.train.ppo import load_attacker
+
+    try:
+        model, vecnorm = load_attacker(model_path, norm_path)
+    except Exception as exc:  # a corrupt or foreign zip: say which file
+        raise ArcsError(f"cannot load attacker {model_path}: {type(exc).__name__}: {exc}") from None
+    return Attacker(str(model_path), attacker_function(model, vecnorm, space, deterministic, seed),
+                    sb3_policy(model, vecnorm, deterministic), model_path)
+
+
+def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, seed: int = 0,
+                     phase: str | None = None) -> Attacker:
+    """The attacker named by ``spec`` for ``game`` (see the module docstring for the forms)."""
+    text = str(spec)
+    space = game.attacker_action_space
+    if text == "zero":
+        zero = np.zeros(space.shape, dtype=space.dtype) if isinstance(space, gym.spaces.Box) else np.int64(0)
+        return Attacker("zero", lambda obs: zero, lambda obs: np.stack([zero] * len(obs)))
+    if text == "random":
+        rng = np.random.default_rng(seed)
+
+        def rand(obs: np.ndarray) -> np.ndarray:
+            return sample_uniform(space, rng)
+
+        return Attacker("random", rand, _batched(rand))
+    if text.startswith("scripted:"):
+        name = text[len("scripted:"):]
+        players = SCRIPTED.get(game.name, {})
+        if name not in players:
+            known = ", ".join(f"scripted:{n}" for n in sorted(players)) or "none"
+            raise ArcsError(f"game {game.name} has no scripted attacker {name!r}; it has: {known}")
+        fn = players[name]
+        return Attacker(text, lambda obs: np.asarray(fn(obs), dtype=np.float32), _batched(fn))
+    path = Path(text)
+    if path.is_dir():
+        model, norm = run_attacker_files(path, phase)
+        return _trained(model, norm, space, deterministic, seed)
+    if path.suffix == ".zip" and path.is_file():
+        return _trained(path, path.with_name("vecnormalize.pkl"), space, deterministic, seed)
+    scripted = ", ".join(f"scripted:{n}" for n in scripted_names(game.name))
+    raise ArcsError(f"unknown attacker {text!r}: give zero, random{', ' + scripted if scripted else ''}, "
+                    "a run folder or an attacker .zip")

@@ -1,0 +1,57 @@
+"""How the mask pi_M is trained: budgets in PPO updates with a convergence rule, returns, penalty scale."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from arcs.config import PPOConfig
+
+
+@dataclass
+class MaskSettings:
+    """Training of pi_M (module 2).
+
+    Budgets are PPO updates, not steps: a new mask trains for at most
+    ``updates`` updates and stops early once converged (at least
+    ``min_updates``; then the victim's failure rate, averaged over the last
+    ``window`` updates, has not improved on its best by ``tolerance`` for
+    ``patience`` updates, or has reached ``saturation``; in both cases with the
+    window's mean N inside [C2, C1]).  A re-fit runs ``refit_updates`` updates.
+
+    Returns suit a terminal outcome: gamma = 1 and GAE lambda = 1 (Monte-Carlo
+    returns, so a perturbation 90 steps before the end gets the same credit as
+    one just before it) and no reward normalisation (the outcome is already
+    +-1).  Every other PPO setting is the attacker's, except the rollout length
+    ``n_steps`` per env (256: many short updates, since the signal is one
+    outcome per episode).
+    """
+
+    updates: int = 150
+    min_updates: int = 30
+    refit_updates: int = 20
+    n_steps: int = 256
+    window: int = 10
+    patience: int = 20
+    tolerance: float = 0.02
+    saturation: float = 0.98
+    gamma: float = 1.0
+    gae_lambda: float = 1.0
+    dense_reward: bool = False  # add the victim's dense game reward to its outcome
+    normalised_penalty: bool = True  # Theorem 2 on N / C1 (see arcs.critical.lagrangian)
+    nu_max: float | None = 1.0
+
+    def ppo(self, attacker: PPOConfig) -> PPOConfig:
+        """The mask's PPO settings: the attacker's, with this rollout length and return settings."""
+        per_update = self.n_steps * attacker.n_envs
+        return dataclasses.replace(attacker, n_steps=self.n_steps, gamma=self.gamma, gae_lambda=self.gae_lambda,
+                                   norm_reward=False, batch_size=min(attacker.batch_size, per_update))
+
+    def validate(self) -> None:
+        from arcs.errors import ArcsError
+
+        for name in ("updates", "refit_updates", "n_steps", "window"):
+            if getattr(self, name) < 1:
+                raise ArcsError(f"mask {name} must be at least 1, got {getattr(self, name)}")
+        if self.min_updates > self.updates:
+            raise ArcsError(f"mask min_updates ({self.min_updates}) exceeds updates ({self.updates})")

@@ -1,0 +1,62 @@
+"""Markdown of the critical-state part: the mask's training and the perturbation validation.
+
+Used by ``arcs critical`` (its ``report.md``) and by the CS methods' report.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+
+def _iv(iv: dict[str, float]) -> str:
+    return f"{iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]"
+
+
+def mask_lines(mask: dict[str, Any]) -> list[str]:
+    """One paragraph on a trained mask: bounds, updates, stop reason, final N and duals."""
+    n = mask.get("final_mean_n")
+    n_text = f"{n:.1f}" if isinstance(n, float) and n == n else "n/a"
+    scale = f"in units of C1, duals bounded by {mask.get('nu_max')}" if mask.get("normalised") else "in raw units"
+    return [f"Mask bounds C2 = {mask['c2']}, C1 = {mask['c1']} perturbed steps per episode (d1 = {mask['d1']}, "
+            f"d2 = {mask['d2']}, penalty {scale}). "
+            f"{mask.get('updates', '?')} PPO updates ({mask.get('stopped', '?')}); final mean N = {n_text}, "
+            f"\u03bd1 = {mask['nu1']:.3f}, \u03bd2 = {mask['nu2']:.3f}; victim failure rate over the last "
+            f"updates' training episodes {mask.get('final_failure_rate', float('nan')):.3f}."]
+
+
+def validation_lines(table: dict[str, Any], against: str, dose_png: str | None = None) -> list[str]:
+    """The none / random / critical table, the verdict, and the dose-response table."""
+    lines = [f"Victim failure rate against {against}, {table['none']['episodes']} episodes per condition on the "
+             "same seeds (random: the critical episode's count of perturbed steps, per episode, at uniformly "
+             "random steps):", "",
+             "| perturbation | victim failure rate [95% CI] | mean perturbed steps |", "|---|---|---|"]
+    for k in ("none", "random", "critical"):
+        lines.append(f"| {k} | {_iv(table[k]['victim_failure_rate'])} | {table[k]['mean_perturbed_steps']:.1f} |")
+    verdict = "yes" if table["critical_beats_random"] else "no"
+    lines += ["", f"Critical beats random (non-overlapping 95% intervals): **{verdict}**."]
+    rows = table.get("dose_response") or []
+    if rows:
+        lines += ["", "Dose-response (critical: the states pi_M ranks highest, up to n per episode; random: the same "
+                  "count per episode at random steps):", "",
+                  "| n (at most) | critical: mean steps | critical failure [95% CI] | random failure [95% CI] | "
+                  "critical beats random |", "|---|---|---|---|---|"]
+        for r in rows:
+            lines.append(f"| {r['n']} | {r['critical']['mean_perturbed_steps']:.1f} | "
+                         f"{_iv(r['critical']['victim_failure_rate'])} | {_iv(r['random']['victim_failure_rate'])} | "
+                         f"{'yes' if r['critical_beats_random'] else 'no'} |")
+        if dose_png:
+            lines += ["", f"![dose-response]({dose_png})"]
+    return lines
+
+
+def write_critical_report(folder: Path, summary: dict[str, Any]) -> Path:
+    """``report.md`` of ``arcs critical``."""
+    lines = [f"# arcs critical: {summary['game']} against {summary['attacker']}", "",
+             f"Victim: `{summary['victim']}`. Seed {summary['seed']}.", "", "## The mask", "",
+             *mask_lines(summary["mask"]), "", "![mask training](mask_training.png)", "",
+             "## Perturbation validation", "",
+             *validation_lines(summary["validation"], summary["attacker"], "dose_response.png")]
+    path = folder / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
