@@ -1,3 +1,4 @@
+import json
 import subprocess
 import sys
 
@@ -69,7 +70,7 @@ def test_critical_command_trains_a_mask_and_validates(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "mask against scripted:tracker: 2 updates (budget)" in text
     assert "dose-response" in text and "critical beats random" in text
-    import json
+
 
     summary = json.loads((out / "critical.json").read_text())
     assert summary["c1"] == 10 and summary["c2"] == 5 and summary["attacker"] == "scripted:tracker"
@@ -86,3 +87,42 @@ def test_critical_command_refuses_an_unknown_attacker(tmp_path, capsys):
                  "--out", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err
     assert "scripted:rusher" in err and "scripted:tracker" in err
+
+
+def test_eval_and_record_work_on_every_phase_of_a_cs_run_folder(tmp_path, capsys):
+    run = tmp_path / "cs-run"
+    assert main(["attack", "--game", "pass2d", "--method", "baseline2cs", "--steps", "256", "--n-envs", "2",
+                 "--n-steps", "128", "--batch-size", "128", "--eval-episodes", "4", "--out", str(run),
+                 "--config", str(_cs_tiny_config(tmp_path))]) == 0
+    capsys.readouterr()
+    assert main(["eval", "--run", str(run), "--episodes", "4", "--references", "",
+                 "--json", str(tmp_path / "final.json")]) == 0
+    final = json.loads((tmp_path / "final.json").read_text())
+    # the final attacker of a CS run is the fine-tuned one: the same numbers as its own evaluation
+    own = json.loads((run / "eval.json").read_text())
+    cs_label = own["labels"]["cs"]
+    assert final["results"]["attacker"]["attacker_wins"] == own["results"][cs_label]["attacker_wins"]
+    assert main(["eval", "--run", str(run), "--phase", "pre", "--episodes", "4", "--references", "",
+                 "--json", str(tmp_path / "pre.json")]) == 0
+    pre = json.loads((tmp_path / "pre.json").read_text())
+    assert pre["results"]["attacker"]["attacker_wins"] == own["results"][own["labels"]["pre"]]["attacker_wins"]
+    assert main(["eval", "--run", str(run / "cs"), "--episodes", "4", "--references", ""]) == 0  # a phase folder
+    gif = tmp_path / "cs.gif"
+    assert main(["record", "--run", str(run), "--max-steps", "5", "--out", str(gif)]) == 0
+    assert gif.stat().st_size > 0 and "wrote" in capsys.readouterr().out
+
+
+def test_eval_takes_a_scripted_attacker_by_name(tmp_path):
+    assert main(["eval", "--game", "pass2d", "--attacker", "scripted:tracker", "--episodes", "10",
+                 "--references", "zero", "--json", str(tmp_path / "s.json")]) == 0
+    res = json.loads((tmp_path / "s.json").read_text())
+    assert res["attacker"] == "scripted:tracker" and res["results"]["attacker"]["episodes"] == 10
+    assert set(res["results"]) == {"attacker", "zero"}
+
+
+def _cs_tiny_config(tmp_path):
+    path = tmp_path / "cs.yaml"
+    path.write_text("extra:\n  finetune_steps: 256\n  mask_updates: 1\n  mask_min_updates: 1\n"
+                    "  mask_refit_updates: 1\n  mask_n_steps: 64\n  warm_start_epochs: 1\n"
+                    "  validation_episodes: 2\n  validation_doses: false\n")
+    return path

@@ -38,6 +38,7 @@ class Attacker:
     single: SingleAttacker
     batch: BatchAttacker
     model_path: Path | None = None  # set for trained attackers
+    norm_path: Path | None = None
 
 
 def scripted_names(game: str) -> list[str]:
@@ -75,12 +76,15 @@ def _trained(model_path: Path, norm_path: Path | None, space: gym.spaces.Space, 
     except Exception as exc:  # a corrupt or foreign zip: say which file
         raise ArcsError(f"cannot load attacker {model_path}: {type(exc).__name__}: {exc}") from None
     return Attacker(str(model_path), attacker_function(model, vecnorm, space, deterministic, seed),
-                    sb3_policy(model, vecnorm, deterministic), model_path)
+                    sb3_policy(model, vecnorm, deterministic), model_path, norm_path)
 
 
 def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, seed: int = 0,
-                     phase: str | None = None) -> Attacker:
-    """The attacker named by ``spec`` for ``game`` (see the module docstring for the forms)."""
+                     phase: str | None = None, norm: Path | None = None) -> Attacker:
+    """The attacker named by ``spec`` for ``game`` (see the module docstring for the forms).
+
+    ``norm`` overrides the VecNormalize statistics of a trained attacker (default: beside its zip).
+    """
     text = str(spec)
     space = game.attacker_action_space
     if text == "zero":
@@ -103,10 +107,10 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
         return Attacker(text, lambda obs: np.asarray(fn(obs), dtype=np.float32), _batched(fn))
     path = Path(text)
     if path.is_dir():
-        model, norm = run_attacker_files(path, phase)
-        return _trained(model, norm, space, deterministic, seed)
+        model, run_norm = run_attacker_files(path, phase)
+        return _trained(model, norm or run_norm, space, deterministic, seed)
     if path.suffix == ".zip" and path.is_file():
-        return _trained(path, path.with_name("vecnormalize.pkl"), space, deterministic, seed)
+        return _trained(path, norm or path.with_name("vecnormalize.pkl"), space, deterministic, seed)
     scripted = ", ".join(f"scripted:{n}" for n in scripted_names(game.name))
     raise ArcsError(f"unknown attacker {text!r}: give zero, random{', ' + scripted if scripted else ''}, "
                     "a run folder or an attacker .zip")

@@ -65,8 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ppo_flags(a)
 
     e = sub.add_parser("eval", help="evaluate a saved attacker (or the reference attackers) against a victim")
-    e.add_argument("--run", type=Path, help="a finished run folder (its attacker, game and victim)")
-    e.add_argument("--attacker", type=Path, help="an attacker .zip (with --game)")
+    e.add_argument("--run", type=Path, help="a run folder of any method (its final attacker, game and victim)")
+    e.add_argument("--phase", choices=["pre", "plain", "cs"], help="with --run: the attacker of this phase")
+    e.add_argument("--attacker", help="with --game: an attacker .zip, a run folder, scripted:NAME, zero or random")
     e.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
     e.add_argument("--game", help="game (default: the run's)")
     e.add_argument("--victim", help="victim (default: the run's, or the game's own)")
@@ -100,8 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ppo_flags(c)
 
     r = sub.add_parser("record", help="record episodes of an attacker against its victim to MP4 or GIF")
-    r.add_argument("--run", type=Path, help="a finished run folder (its attacker, game and victim)")
-    r.add_argument("--attacker", type=Path, help="an attacker .zip (with --game)")
+    r.add_argument("--run", type=Path, help="a run folder of any method (its final attacker, game and victim)")
+    r.add_argument("--phase", choices=["pre", "plain", "cs"], help="with --run: the attacker of this phase")
+    r.add_argument("--attacker", help="with --game: an attacker .zip, a run folder, scripted:NAME, zero or random")
     r.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
     r.add_argument("--opponent", help="drive the attacker's seat with this policy spec instead "
                                       "(e.g. zoo:... for zoo-vs-zoo, zero, random)")
@@ -196,7 +198,7 @@ def print_summary(summary: dict[str, Any]) -> None:
         t.add_row(name, f"{s['value']:.3f} [{s['low']:.3f}, {s['high']:.3f}]", str(r["victim_wins"]),
                   str(r["ties"]), str(r["attacker_crashes"]))
     Console().print(t)
-    if "beats_references" in summary:
+    if summary.get("beats_references"):
         beats = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in summary["beats_references"].items())
         print(f"non-overlapping 95% intervals above the references: {beats}")
     if "perturbation_validation" in summary:
@@ -209,14 +211,15 @@ def print_summary(summary: dict[str, Any]) -> None:
 def cmd_eval(args: argparse.Namespace) -> int:
     from arcs.methods.training import evaluate_with_references
 
-    cfg, model, norm = _attacker_source(args)
+    cfg, attacker = _attacker_source(args)
     cfg.eval_episodes, cfg.eval_seed, cfg.eval_deterministic = args.episodes, args.seed, not args.stochastic
-    from arcs.methods.attack import check_config
-
-    cfg.method = "baseline1"
-    check_config(cfg)
     refs = None if args.references == "all" else tuple(r for r in args.references.split(",") if r)
-    summary = evaluate_with_references(cfg, model, norm, refs)
+    if attacker is None:
+        summary = evaluate_with_references(cfg, None, None, refs)
+    elif attacker.model_path is not None:
+        summary = evaluate_with_references(cfg, attacker.model_path, attacker.norm_path, refs)
+    else:
+        summary = evaluate_with_references(cfg, None, None, refs, policy=(attacker.label, attacker.batch))
     print_summary(summary)
     if args.json:
         args.json.write_text(json.dumps(summary, indent=2))
@@ -224,31 +227,39 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _attacker_source(args: argparse.Namespace):
-    """(config, model path, normalisation path) from --run or --attacker/--game."""
+    """(config, resolved attacker or None) from --run [--phase] or --game [--attacker SPEC]."""
+    from arcs.attackers import resolve_attacker, run_attacker_files
     from arcs.config import AttackConfig
+    from arcs.methods.attack import check_config
     from arcs.runs.folder import RunFolder
 
     if args.run is not None:
         folder = RunFolder.open(args.run)
-        cfg = AttackConfig.from_dict(folder.config())
-        model = folder.path / "attacker.zip"
-        if not model.is_file():
-            raise ArcsError(f"{args.run} has no attacker.zip yet (unfinished run? resume it with "
-                            f"arcs attack --resume --out {args.run})")
-        norm = folder.path / "vecnormalize.pkl"
+        raw = dict(folder.config())
+        if raw.get("command") == "critical":
+            raise ArcsError(f"{args.run} is an `arcs critical` folder (a mask, no attacker): give a run folder "
+                            "of `arcs attack`")
+        raw.pop("phase", None)  # a phase sub-folder carries its run's config plus its name
+        cfg = AttackConfig.from_dict(raw)
+        model, _ = run_attacker_files(Path(args.run), args.phase)
+        spec: str | None = str(model)
     else:
         if args.game is None:
-            raise ArcsError("give --run DIR, or --game G (with --attacker ZIP, or alone for the references)")
+            raise ArcsError("give --run DIR, or --game G (with --attacker SPEC, or alone for the references)")
         cfg = AttackConfig(game=args.game)
-        model = args.attacker
-        if model is not None and not model.is_file():
-            raise ArcsError(f"attacker file {model} does not exist")
-        norm = args.vecnormalize or (model.with_name("vecnormalize.pkl") if model is not None else None)
+        spec = args.attacker
     if args.game is not None:
         cfg.game = args.game
     if args.victim is not None:
         cfg.victim = args.victim
-    return cfg, model, norm
+    cfg.method, cfg.extra = "baseline1", {}  # evaluation only: no method settings apply
+    check_config(cfg)
+    if spec is None:
+        return cfg, None
+    from arcs.methods.training import env_spec
+
+    return cfg, resolve_attacker(spec, env_spec(cfg, "game").make_game(), seed=args.seed,
+                                 deterministic=not getattr(args, "stochastic", False), norm=args.vecnormalize)
 
 
 @subcommand("critical")
@@ -319,22 +330,17 @@ def print_validation(table: dict[str, Any]) -> None:
 
 @subcommand("record")
 def cmd_record(args: argparse.Namespace) -> int:
-    from arcs.evaluation.evaluate import REFERENCE_ATTACKERS, sb3_policy
+    from arcs.evaluation.evaluate import REFERENCE_ATTACKERS
     from arcs.evaluation.record import record, victim_as_attacker
-    from arcs.methods.attack import check_config
     from arcs.methods.training import env_spec
-    from arcs.train.ppo import load_attacker
 
-    cfg, model, norm = _attacker_source(args)
-    cfg.method = "baseline1"
-    check_config(cfg)
+    cfg, attacker = _attacker_source(args)
     spec = env_spec(cfg, "game")
     if args.opponent is not None:
         policy = REFERENCE_ATTACKERS[args.opponent](spec) if args.opponent in REFERENCE_ATTACKERS \
             else victim_as_attacker(args.opponent, spec, args.seed)
-    elif model is not None:
-        m, vn = load_attacker(model, norm)
-        policy = sb3_policy(m, vn, deterministic=True)
+    elif attacker is not None:
+        policy = attacker.batch
     else:
         raise ArcsError("nothing plays the attacker's seat: give --run, --attacker or --opponent")
     info = record(spec, policy, args.out, args.episodes, args.seed, args.fps, args.max_steps)

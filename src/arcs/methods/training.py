@@ -9,6 +9,7 @@ from arcs.config import AttackConfig
 from arcs.errors import ArcsError
 from arcs.evaluation.evaluate import (
     REFERENCE_ATTACKERS,
+    AttackerPolicy,
     EvalResult,
     evaluate,
     reference_spec,
@@ -36,11 +37,13 @@ def train_and_save(cfg: AttackConfig, run: RunFolder, resume: bool, reward: str,
 
 
 def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_path: Path | None,
-                             references: tuple[str, ...] | None = None) -> dict[str, Any]:
+                             references: tuple[str, ...] | None = None,
+                             policy: tuple[str, AttackerPolicy] | None = None) -> dict[str, Any]:
     """Success of the trained attacker and of the reference attackers, same episodes and seeds.
 
     ``references=None`` means every reference the game supports (zero, random, and e.g.
-    the benign car of the highway games).
+    the benign car of the highway games).  ``policy`` = (label, batched policy)
+    evaluates a policy that is not a saved model (e.g. ``scripted:NAME``) as the attacker.
     """
     from arcs.train.ppo import load_attacker
 
@@ -58,6 +61,9 @@ def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_pa
         model, vecnorm = load_attacker(model_path, norm_path)
         results["attacker"] = evaluate(spec, sb3_policy(model, vecnorm, cfg.eval_deterministic),
                                        cfg.eval_episodes, cfg.eval_seed)
+    elif policy is not None:
+        out["attacker"] = policy[0]
+        results["attacker"] = evaluate(spec, policy[1], cfg.eval_episodes, cfg.eval_seed)
     for name in references:
         ref = reference_spec(name, spec)
         results[name] = evaluate(ref, REFERENCE_ATTACKERS[name](ref), cfg.eval_episodes, cfg.eval_seed)
