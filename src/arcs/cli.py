@@ -252,8 +252,7 @@ def _attacker_source(args: argparse.Namespace):
         cfg.game = args.game
     if args.victim is not None:
         cfg.victim = args.victim
-    cfg.method, cfg.extra = "baseline1", {}  # evaluation only: no method settings apply
-    check_config(cfg)
+    check_config(cfg, method=False)  # evaluation only: no method settings apply
     if spec is None:
         return cfg, None
     from arcs.methods.training import env_spec
@@ -272,14 +271,13 @@ def cmd_critical(args: argparse.Namespace) -> int:
     from arcs.methods.attack import check_config
 
     cfg = AttackConfig.from_dict(load_config_file(args.config) if args.config else {})
-    cfg.method, cfg.extra = "baseline1", {}
     if args.game:
         cfg.game = args.game
     if args.victim:
         cfg.victim = args.victim
     cfg.seed = args.seed
     _apply_ppo_flags(args, cfg)
-    check_config(cfg)
+    check_config(cfg, method=False)
     settings = MaskSettings(dense_reward=args.dense_reward)
     if args.n_steps is not None:  # the mask's own rollout length per env (its default: 256)
         settings.n_steps = args.n_steps

@@ -20,11 +20,15 @@ def default_run_dir(cfg: AttackConfig, root: Path = Path("runs")) -> Path:
     return root / f"{cfg.game}__{cfg.method}__s{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
 
 
-def check_config(cfg: AttackConfig) -> None:
-    """Fail fast, before any training, on unknown names, unreadable victims and bad values."""
+def check_config(cfg: AttackConfig, method: bool = True) -> None:
+    """Fail fast, before any training, on unknown names, unreadable victims and bad values.
+
+    ``method=False`` checks game, victim and PPO settings only (commands that train no attacker).
+    """
     cfg.validate()
     GAMES.entry(cfg.game)
-    METHODS.get(cfg.method).settings(cfg)  # unknown or bad method settings fail here, before training
+    if method:
+        METHODS.get(cfg.method).settings(cfg)  # unknown or bad method settings fail here, before training
     game = make_game(cfg.game)
     load_victim(cfg.victim, game)  # raises a clear error for a bad victim
     if cfg.victim is None:
