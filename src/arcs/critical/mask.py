@@ -265,11 +265,11 @@ class _Convergence:
         if rate > self.best + s.tolerance:
             self.best, self.best_at = rate, len(rows)
         inside = duals.c2 * 0.9 <= n <= duals.c1 * 1.1
-        if len(rows) < s.min_updates or not inside:
+        if not inside:
             return ""
-        if rate >= s.saturation:
+        if rate >= s.saturation and len(rows) >= min(3 * s.window, s.min_updates):
             return "saturated"
-        if len(rows) - self.best_at >= s.patience:
+        if len(rows) >= s.min_updates and len(rows) - self.best_at >= s.patience:
             return "converged"
         return ""
 

@@ -13,11 +13,12 @@ class MaskSettings:
     """Training of pi_M (module 2).
 
     Budgets are PPO updates, not steps: a new mask trains for at most
-    ``updates`` updates and stops early once converged (at least
-    ``min_updates``; then the victim's failure rate, averaged over the last
-    ``window`` updates, has not improved on its best by ``tolerance`` for
-    ``patience`` updates, or has reached ``saturation``; in both cases with the
-    window's mean N inside [C2, C1]).  A re-fit runs ``refit_updates`` updates.
+    ``updates`` updates and stops early, with the last ``window`` updates' mean
+    N inside [0.9 C2, 1.1 C1], once their victim failure rate reaches
+    ``saturation`` (after at least 3 windows) or, after at least
+    ``min_updates``, has not improved on its best by ``tolerance`` for
+    ``patience`` updates (critical states can take ~80 updates to be found, as
+    on sumo2d against the charger).  A re-fit runs ``refit_updates`` updates.
 
     Returns suit a terminal outcome: gamma = 1 and GAE lambda = 1 (Monte-Carlo
     returns, so a perturbation 90 steps before the end gets the same credit as
@@ -28,11 +29,11 @@ class MaskSettings:
     """
 
     updates: int = 150
-    min_updates: int = 30
+    min_updates: int = 100
     refit_updates: int = 20
     n_steps: int = 256
     window: int = 10
-    patience: int = 20
+    patience: int = 30
     tolerance: float = 0.02
     saturation: float = 0.98
     gamma: float = 1.0

@@ -33,7 +33,7 @@ class CSSettings(MethodSettings):
     d2: float = 5.0
     clip: float = 5.0
     mask_updates: int = 150
-    mask_min_updates: int = 30
+    mask_min_updates: int = 100
     mask_refit_updates: int = 20
     mask_n_steps: int = 256
     mask_dense_reward: bool = False
