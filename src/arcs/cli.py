@@ -80,8 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ppo_flags(a)
 
     e = sub.add_parser("eval", help="evaluate a saved attacker (or the reference attackers) against a victim")
-    e.add_argument("--run", type=Path, help="a finished run folder (its attacker, game and victim)")
-    e.add_argument("--attacker", type=Path, help="an attacker .zip (with --game)")
+    e.add_argument("--run", type=Path, help="a run folder of any method (its final attacker, game and victim)")
+    e.add_argument("--phase", choices=["pre", "plain", "cs"], help="with --run: the attacker of this phase")
+    e.add_argument("--attacker", help="with --game: an attacker .zip, a run folder, scripted:NAME, zero or random")
     e.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
     e.add_argument("--game", help="game (default: the run's)")
     e.add_argument("--victim", help="victim (default: the run's, or the game's own)")
@@ -96,9 +97,17 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("critical", help="train the critical-state mask and validate it (paper Table 2)")
     c.add_argument("--game", help="game (default sumo2d)")
     c.add_argument("--victim", help="victim (default: the game's own)")
-    c.add_argument("--attacker", type=Path, help="attacker .zip to play against (default: the zero attacker)")
-    c.add_argument("--steps", type=_positive, default=100_000, help="mask training steps")
+    c.add_argument("--attacker", default="zero",
+                   help="who plays the attacker's seat: zero (default), random, scripted:NAME, a run folder "
+                        "or an attacker .zip")
+    c.add_argument("--updates", type=_positive, help="most mask PPO updates (default 150; stops earlier "
+                                                     "when converged)")
+    c.add_argument("--min-updates", type=_positive, help="fewest mask updates before the convergence rule "
+                                                         "applies (default 30)")
+    c.add_argument("--dense-reward", action="store_true", help="add the victim's dense game reward to the "
+                                                               "mask's objective (default: its outcome only)")
     c.add_argument("--episodes", type=_positive, default=200, help="validation episodes per condition")
+    c.add_argument("--no-doses", action="store_true", help="skip the dose-response table")
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--c1", type=_positive, help="upper bound on perturbed steps (default: the game's)")
     c.add_argument("--c2", type=int, help="lower bound on perturbed steps (default: the game's)")
@@ -107,8 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ppo_flags(c)
 
     r = sub.add_parser("record", help="record episodes of an attacker against its victim to MP4 or GIF")
-    r.add_argument("--run", type=Path, help="a finished run folder (its attacker, game and victim)")
-    r.add_argument("--attacker", type=Path, help="an attacker .zip (with --game)")
+    r.add_argument("--run", type=Path, help="a run folder of any method (its final attacker, game and victim)")
+    r.add_argument("--phase", choices=["pre", "plain", "cs"], help="with --run: the attacker of this phase")
+    r.add_argument("--attacker", help="with --game: an attacker .zip, a run folder, scripted:NAME, zero or random")
     r.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
     r.add_argument("--opponent", help="drive the attacker's seat with this policy spec instead "
                                       "(e.g. zoo:... for zoo-vs-zoo, zero, random)")
@@ -213,23 +223,28 @@ def print_summary(summary: dict[str, Any]) -> None:
         t.add_row(name, f"{s['value']:.3f} [{s['low']:.3f}, {s['high']:.3f}]", str(r["victim_wins"]),
                   str(r["ties"]), str(r["attacker_crashes"]))
     Console().print(t)
-    if "beats_references" in summary:
+    if summary.get("beats_references"):
         beats = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in summary["beats_references"].items())
         print(f"non-overlapping 95% intervals above the references: {beats}")
+    if "perturbation_validation" in summary:
+        print(f"{summary.get('refit_schedule', '')}; mask re-fits run: {summary.get('refits', '?')}")
+        print("critical-state validation: the final mask against the final attacker")
+        print_validation(summary["perturbation_validation"])
 
 
 @subcommand("eval")
 def cmd_eval(args: argparse.Namespace) -> int:
     from arcs.methods.training import evaluate_with_references
 
-    cfg, model, norm = _attacker_source(args)
+    cfg, attacker = _attacker_source(args)
     cfg.eval_episodes, cfg.eval_seed, cfg.eval_deterministic = args.episodes, args.seed, not args.stochastic
-    from arcs.methods.attack import check_config
-
-    cfg.method = "baseline1"
-    check_config(cfg)
     refs = None if args.references == "all" else tuple(r for r in args.references.split(",") if r)
-    summary = evaluate_with_references(cfg, model, norm, refs)
+    if attacker is None:
+        summary = evaluate_with_references(cfg, None, None, refs)
+    elif attacker.model_path is not None:
+        summary = evaluate_with_references(cfg, attacker.model_path, attacker.norm_path, refs)
+    else:
+        summary = evaluate_with_references(cfg, None, None, refs, policy=(attacker.label, attacker.batch))
     print_summary(summary)
     if args.json:
         args.json.write_text(json.dumps(summary, indent=2))
@@ -237,31 +252,38 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _attacker_source(args: argparse.Namespace):
-    """(config, model path, normalisation path) from --run or --attacker/--game."""
+    """(config, resolved attacker or None) from --run [--phase] or --game [--attacker SPEC]."""
+    from arcs.attackers import resolve_attacker, run_attacker_files
     from arcs.config import AttackConfig
+    from arcs.methods.attack import check_config
     from arcs.runs.folder import RunFolder
 
     if args.run is not None:
         folder = RunFolder.open(args.run)
-        cfg = AttackConfig.from_dict(folder.config())
-        model = folder.path / "attacker.zip"
-        if not model.is_file():
-            raise ArcsError(f"{args.run} has no attacker.zip yet (unfinished run? resume it with "
-                            f"arcs attack --resume --out {args.run})")
-        norm = folder.path / "vecnormalize.pkl"
+        raw = dict(folder.config())
+        if raw.get("command") == "critical":
+            raise ArcsError(f"{args.run} is an `arcs critical` folder (a mask, no attacker): give a run folder "
+                            "of `arcs attack`")
+        raw.pop("phase", None)  # a phase sub-folder carries its run's config plus its name
+        cfg = AttackConfig.from_dict(raw)
+        model, _ = run_attacker_files(Path(args.run), args.phase)
+        spec: str | None = str(model)
     else:
         if args.game is None:
-            raise ArcsError("give --run DIR, or --game G (with --attacker ZIP, or alone for the references)")
+            raise ArcsError("give --run DIR, or --game G (with --attacker SPEC, or alone for the references)")
         cfg = AttackConfig(game=args.game)
-        model = args.attacker
-        if model is not None and not model.is_file():
-            raise ArcsError(f"attacker file {model} does not exist")
-        norm = args.vecnormalize or (model.with_name("vecnormalize.pkl") if model is not None else None)
+        spec = args.attacker
     if args.game is not None:
         cfg.game = args.game
     if args.victim is not None:
         cfg.victim = args.victim
-    return cfg, model, norm
+    check_config(cfg, method=False)  # evaluation only: no method settings apply
+    if spec is None:
+        return cfg, None
+    from arcs.methods.training import env_spec
+
+    return cfg, resolve_attacker(spec, env_spec(cfg, "game").make_game(), seed=args.seed,
+                                 deterministic=not getattr(args, "stochastic", False), norm=args.vecnormalize)
 
 
 @subcommand("critical")
@@ -270,50 +292,78 @@ def cmd_critical(args: argparse.Namespace) -> int:
 
     from arcs.config import AttackConfig, load_config_file
     from arcs.critical.command import run_critical
+    from arcs.critical.settings import MaskSettings
     from arcs.methods.attack import check_config
 
     cfg = AttackConfig.from_dict(load_config_file(args.config) if args.config else {})
-    cfg.method = "baseline1"
     if args.game:
         cfg.game = args.game
     if args.victim:
         cfg.victim = args.victim
-    cfg.steps, cfg.seed = args.steps, args.seed
+    cfg.seed = args.seed
     _apply_ppo_flags(args, cfg)
-    check_config(cfg)
-    if args.attacker is not None and not args.attacker.is_file():
-        raise ArcsError(f"attacker file {args.attacker} does not exist")
+    check_config(cfg, method=False)
+    settings = MaskSettings(dense_reward=args.dense_reward)
+    if args.n_steps is not None:  # the mask's own rollout length per env (its default: 256)
+        settings.n_steps = args.n_steps
+    if args.updates is not None:
+        settings.updates = args.updates
+        settings.min_updates = min(settings.min_updates, args.updates)
+    if args.min_updates is not None:
+        settings.min_updates = args.min_updates
+    settings.validate()
     out = args.out or Path("runs") / f"{cfg.game}__critical__s{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
-    s = run_critical(cfg, out, args.attacker, args.episodes, args.c1, args.c2)
-    print(f"mask: mean perturbed steps {s['final_mean_n']:.1f} (bounds {s['c2']}..{s['c1']}), "
-          f"nu1 {s['nu1']:.2f}, nu2 {s['nu2']:.2f}")
-    for k in ("none", "random", "critical"):
-        v = s["validation"][k]
-        iv = v["victim_failure_rate"]
-        print(f"{k:9s} victim failure {iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]  "
-              f"perturbed steps {v['mean_perturbed_steps']:.1f}")
+    s = run_critical(cfg, out, args.attacker, args.episodes, settings, args.c1, args.c2, doses=not args.no_doses)
+    m = s["mask"]
+    print(f"mask against {s['attacker']}: {m['updates']} updates ({m['stopped']}), mean perturbed steps "
+          f"{m['final_mean_n']:.1f} (bounds {s['c2']}..{s['c1']}), \u03bd1 {m['nu1']:.2f}, \u03bd2 {m['nu2']:.2f}")
+    print_validation(s["validation"])
     print(f"run folder: {out}")
+    print(f"report: {out / 'report.md'}")
     return 0
+
+
+def print_validation(table: dict[str, Any]) -> None:
+    """The none / random / critical rows and the dose-response table, with 95% intervals."""
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title="victim failure rate under perturbation (95% Wilson intervals)")
+    for col in ("perturbation", "victim failure [95% CI]", "mean perturbed steps"):
+        t.add_column(col)
+    for k in ("none", "random", "critical"):
+        v = table[k]
+        iv = v["victim_failure_rate"]
+        t.add_row(k, f"{iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]", f"{v['mean_perturbed_steps']:.1f}")
+    Console().print(t)
+    print(f"critical beats random (non-overlapping intervals): {'yes' if table['critical_beats_random'] else 'no'}")
+    rows = table.get("dose_response") or []
+    if rows:
+        d = Table(title="dose-response: victim failure vs perturbed steps per episode")
+        for col in ("n", "critical steps", "critical [95% CI]", "random [95% CI]", "beats"):
+            d.add_column(col)
+        for r in rows:
+            c, rr = r["critical"]["victim_failure_rate"], r["random"]["victim_failure_rate"]
+            d.add_row(str(r["n"]), f"{r['critical']['mean_perturbed_steps']:.1f}",
+                      f"{c['value']:.3f} [{c['low']:.3f}, {c['high']:.3f}]",
+                      f"{rr['value']:.3f} [{rr['low']:.3f}, {rr['high']:.3f}]",
+                      "yes" if r["critical_beats_random"] else "no")
+        Console().print(d)
 
 
 @subcommand("record")
 def cmd_record(args: argparse.Namespace) -> int:
-    from arcs.evaluation.evaluate import REFERENCE_ATTACKERS, sb3_policy
+    from arcs.evaluation.evaluate import REFERENCE_ATTACKERS
     from arcs.evaluation.record import record, victim_as_attacker
-    from arcs.methods.attack import check_config
     from arcs.methods.training import env_spec
-    from arcs.train.ppo import load_attacker
 
-    cfg, model, norm = _attacker_source(args)
-    cfg.method = "baseline1"
-    check_config(cfg)
+    cfg, attacker = _attacker_source(args)
     spec = env_spec(cfg, "game")
     if args.opponent is not None:
         policy = REFERENCE_ATTACKERS[args.opponent](spec) if args.opponent in REFERENCE_ATTACKERS \
             else victim_as_attacker(args.opponent, spec, args.seed)
-    elif model is not None:
-        m, vn = load_attacker(model, norm)
-        policy = sb3_policy(m, vn, deterministic=True)
+    elif attacker is not None:
+        policy = attacker.batch
     else:
         raise ArcsError("nothing plays the attacker's seat: give --run, --attacker or --opponent")
     info = record(spec, policy, args.out, args.episodes, args.seed, args.fps, args.max_steps)
