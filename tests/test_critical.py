@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from arcs.config import PPOConfig
 from arcs.attackers import resolve_attacker
+from arcs.config import PPOConfig
 from arcs.critical import DualState, dg_dn, g1, g2, train_mask, validate
 from arcs.critical.settings import MaskSettings
 from arcs.train.attacker_env import EnvSpec
