@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from arcs.cli_args import positive as _positive
+from arcs.cli_args import seconds as _seconds
 from arcs.errors import ArcsError
 
 SUBCOMMANDS: dict[str, Any] = {}
@@ -19,26 +21,6 @@ def subcommand(name: str):
         return fn
 
     return deco
-
-
-def _positive(text: str) -> int:
-    try:
-        v = int(float(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
-    return v
-
-
-def _seconds(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return v
 
 
 def _add_ppo_flags(p: argparse.ArgumentParser) -> None:

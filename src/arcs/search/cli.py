@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from arcs.cli import _positive, _seconds
+from arcs.cli_args import positive as _positive
+from arcs.cli_args import seconds as _seconds
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
