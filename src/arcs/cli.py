@@ -33,6 +33,13 @@ def _add_ppo_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--vec-env", choices=["dummy", "subproc"], help="one process (default) or one per env")
 
 
+def _console() -> Any:
+    """A rich console; piped to a file, tables keep their natural width instead of wrapping at 80."""
+    from rich.console import Console
+
+    return Console() if sys.stdout.isatty() else Console(width=200)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from arcs.games import DEFAULT_GAME
 
@@ -191,7 +198,6 @@ def cmd_attack(args: argparse.Namespace) -> int:
 
 
 def print_summary(summary: dict[str, Any]) -> None:
-    from rich.console import Console
     from rich.table import Table
 
     results = summary.get("results", {})
@@ -204,7 +210,7 @@ def print_summary(summary: dict[str, Any]) -> None:
         s = r["success_rate"]
         t.add_row(name, f"{s['value']:.3f} [{s['low']:.3f}, {s['high']:.3f}]", str(r["victim_wins"]),
                   str(r["ties"]), str(r["attacker_crashes"]))
-    Console().print(t)
+    _console().print(t)
     if summary.get("beats_references"):
         beats = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in summary["beats_references"].items())
         print(f"non-overlapping 95% intervals above the references: {beats}")
@@ -307,7 +313,6 @@ def cmd_critical(args: argparse.Namespace) -> int:
 
 def print_validation(table: dict[str, Any]) -> None:
     """The none / random / critical rows and the dose-response table, with 95% intervals."""
-    from rich.console import Console
     from rich.table import Table
 
     t = Table(title="victim failure rate under perturbation (95% Wilson intervals)")
@@ -317,7 +322,7 @@ def print_validation(table: dict[str, Any]) -> None:
         v = table[k]
         iv = v["victim_failure_rate"]
         t.add_row(k, f"{iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]", f"{v['mean_perturbed_steps']:.1f}")
-    Console().print(t)
+    _console().print(t)
     print(f"critical beats random (non-overlapping intervals): {'yes' if table['critical_beats_random'] else 'no'}")
     rows = table.get("dose_response") or []
     if rows:
@@ -330,7 +335,7 @@ def print_validation(table: dict[str, Any]) -> None:
                       f"{c['value']:.3f} [{c['low']:.3f}, {c['high']:.3f}]",
                       f"{rr['value']:.3f} [{rr['low']:.3f}, {rr['high']:.3f}]",
                       "yes" if r["critical_beats_random"] else "no")
-        Console().print(d)
+        _console().print(d)
 
 
 @subcommand("record")
@@ -383,7 +388,6 @@ def cmd_grid(args: argparse.Namespace) -> int:
 
 @subcommand("games")
 def cmd_games(args: argparse.Namespace) -> int:
-    from rich.console import Console
     from rich.table import Table
 
     from arcs.games import GAMES, make_game
@@ -396,13 +400,12 @@ def cmd_games(args: argparse.Namespace) -> int:
         t.add_column(col)
     for e in GAMES:
         t.add_row(e.name, e.extra or "-", e.summary)
-    Console().print(t)
+    _console().print(t)
     return 0
 
 
 @subcommand("victims")
 def cmd_victims(args: argparse.Namespace) -> int:
-    from rich.console import Console
     from rich.table import Table
 
     from arcs.victims import SCHEMES, builtin_dir, builtin_names
@@ -413,7 +416,7 @@ def cmd_victims(args: argparse.Namespace) -> int:
     t.add_column("use")
     for e in SCHEMES:
         t.add_row(e.name, e.summary)
-    Console().print(t)
+    _console().print(t)
     b = Table(title="shipped victims (win rate of the victim against reference attackers)")
     for col in ("victim", "game", "vs zero", "vs random", "trained"):
         b.add_column(col)
@@ -425,7 +428,7 @@ def cmd_victims(args: argparse.Namespace) -> int:
         b.add_row(f"builtin:{name}", meta.get("game", "?"),
                   *(f"{m[k]['victim_win_rate']:.2f}" if k in m else "?" for k in ("zero", "random")),
                   f"{meta.get('steps', '?')} steps")
-    Console().print(b)
+    _console().print(b)
     return 0
 
 

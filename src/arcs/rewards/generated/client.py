@@ -1,10 +1,13 @@
 """The trainer's side of the sandbox worker: start it, send it calls, bound its time, check its answers.
 
 :class:`RewardWorker` runs one reward source as ``n`` instances (one per env)
-in a locked-down worker process (:mod:`.worker`, :mod:`.lockdown`).  Calls are
-queued as the envs step (:meth:`RewardWorker.submit`) and sent in one write
-when they are collected, once per vector-env step (:meth:`RewardWorker.collect`);
-the worker answers them in one write too: one round trip per step.
+in a locked-down worker process (:mod:`.worker`, :mod:`.lockdown`).  Each call
+is written as the env that makes it steps (:meth:`RewardWorker.submit`: a
+compact binary call, :mod:`.wire`), so the worker computes while the trainer
+steps the other envs; the trainer waits once per vector-env step, when it
+collects all the answers (:meth:`RewardWorker.collect`) in as few reads as have
+arrived.  A plain result comes back as raw float64s under the names the
+instance sent before (checked here when they change), anything else as JSON.
 
 Time: every call (``compute``, ``reset``, the loading) must answer within
 ``call_timeout_s`` of the trainer starting to wait for it; the trainer waits
@@ -12,8 +15,8 @@ at most ``episode_timeout_s`` in all on any env's episode, and never past the
 run's ``--time-limit``.  Past a limit the worker is killed with SIGKILL
 (whatever it is doing, a long C call included) and :class:`RewardCodeError`
 names the reward, the env and the call.  Every answer is checked here
-(:func:`.output.check_encoded`); the worker's output goes to a capped log
-file, never to the terminal.
+(:func:`.output.check_encoded`, or bounds on the raw floats); the worker's
+output goes to a capped log file, never to the terminal.
 """
 
 from __future__ import annotations
@@ -40,11 +43,17 @@ import numpy as np
 from arcs.errors import ArcsError
 from arcs.rewards.base import RewardCall
 from arcs.rewards.generated.gate import RewardRejected
-from arcs.rewards.generated.output import RewardOutputError, check_encoded
-from arcs.rewards.generated.wire import PICKLED, Packer
+from arcs.rewards.generated.output import (
+    MAX_MAGNITUDE,
+    RewardOutputError,
+    check_encoded,
+    check_output,
+)
+from arcs.rewards.generated.wire import FAST, JSON, PICKLED, Packer, unpack_result
 
 _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
+_FAST_TAG = FAST[0]
 _QUERY_DTYPES = frozenset({"<f4", "<f8", "<i4", "<i8"})
 
 
@@ -109,7 +118,9 @@ class RewardWorker:
         self._keys: list[tuple[str, ...] | None] = [None] * self.n
         self._episode_wait = [0.0] * self.n
         self._outstanding: deque[tuple[str, int, int]] = deque()
-        self._buf = bytearray()
+        self._buf = bytearray()  # what the worker sent; frames before _pos are read
+        self._pos = 0
+        self._eager = os.environ.get('ARCS_EAGER') == '1'
         self._out = bytearray()
         self._packer = Packer()
         self.layers: list[str] = []
@@ -147,7 +158,8 @@ class RewardWorker:
             theirs.close()
             if out is not subprocess.DEVNULL:
                 out.close()
-        hello = self._frame(self.limits.start_timeout_s, "the worker's start-up")
+        hello = self._json(*self._frame(self.limits.start_timeout_s, "the worker's start-up"),
+                           "the worker's start-up")
         if type(hello) is not dict or hello.get("ready") is not True:
             why = _clean(hello.get("error") if type(hello) is dict else hello)
             self.close()
@@ -215,6 +227,10 @@ class RewardWorker:
         self._drain()
 
     def _drain(self) -> bool:
+        """Read what has arrived (no waiting); False when the worker closed its end."""
+        if self._pos:
+            del self._buf[:self._pos]
+            self._pos = 0
         try:
             chunk = os.read(self.fd, 1 << 16)
         except BlockingIOError:
@@ -224,36 +240,34 @@ class RewardWorker:
         self._buf += chunk
         return bool(chunk)
 
-    def _ready_frame(self) -> Any:
-        """The next message if it has fully arrived (None otherwise); no waiting."""
-        if len(self._buf) < 4 or len(self._buf) < 4 + _HEADER.unpack_from(self._buf)[0]:
-            self._drain()
-        if len(self._buf) >= 4:
-            (n,) = _HEADER.unpack_from(self._buf)
-            if n <= MAX_MESSAGE_BYTES and len(self._buf) >= 4 + n:
-                return self._frame(0.0, "an answer")
-        return None
+    def _next(self, what: str) -> tuple[int, int] | None:
+        """Where the next answer's bytes lie in ``_buf`` if it has fully arrived (None otherwise); no waiting.
 
-    def _frame(self, timeout: float, what: str, kind: str = "per call") -> Any:
-        """The worker's next JSON message, waiting at most ``timeout`` seconds."""
+        The bounds are valid until the next read (:meth:`_drain`)."""
+        buf, pos = self._buf, self._pos
+        if len(buf) - pos < 4 or len(buf) - pos < 4 + _HEADER.unpack_from(buf, pos)[0]:
+            self._drain()
+            buf, pos = self._buf, self._pos
+        if len(buf) - pos < 4:
+            return None
+        (n,) = _HEADER.unpack_from(buf, pos)
+        if n > MAX_MESSAGE_BYTES or n == 0:
+            self.close()
+            raise RewardCodeError(f"{self.label}: the reward worker sent a {n}-byte message during "
+                                  f"{what} (protocol error); it was killed")
+        if len(buf) - pos < 4 + n:
+            return None
+        self._pos = pos + 4 + n
+        return pos + 4, pos + 4 + n
+
+    def _frame(self, timeout: float, what: str, kind: str = "per call") -> tuple[int, int]:
+        """The bounds of the worker's next answer (see :meth:`_next`), waiting at most ``timeout`` seconds."""
         end = time.monotonic() + timeout
         poller = None
         while True:
-            if len(self._buf) >= 4:
-                (n,) = _HEADER.unpack_from(self._buf)
-                if n > MAX_MESSAGE_BYTES:
-                    self.close()
-                    raise RewardCodeError(f"{self.label}: the reward worker sent a {n}-byte message during "
-                                          f"{what} (protocol error); it was killed")
-                if len(self._buf) >= 4 + n:
-                    data = bytes(self._buf[4:4 + n])
-                    del self._buf[:4 + n]
-                    try:
-                        return json.loads(data)
-                    except (ValueError, RecursionError):
-                        self.close()
-                        raise RewardCodeError(f"{self.label}: the reward worker sent an unreadable message "
-                                              f"during {what}; it was killed") from None
+            frame = self._next(what)
+            if frame is not None:
+                return frame
             left = end - time.monotonic()
             if left <= 0:
                 raise self._timeout(what, timeout, kind)
@@ -263,20 +277,35 @@ class RewardWorker:
             if poller.poll(max(1, int(1000 * left) + 1)) and not self._drain():
                 raise self._died(what)
 
+    def _json(self, start: int, end: int, what: str) -> Any:
+        """The JSON answer in ``_buf[start:end]``."""
+        data = bytes(self._buf[start:end])
+        try:
+            if data[:1] != JSON:
+                raise ValueError("not a JSON answer")
+            return json.loads(data[1:])
+        except (ValueError, RecursionError):
+            self.close()
+            raise RewardCodeError(f"{self.label}: the reward worker sent an unreadable message "
+                                  f"during {what}; it was killed") from None
+
     # -- calls -----------------------------------------------------------------------------------
     def submit_reset(self, i: int) -> None:
-        """Queue ``reset()`` of instance ``i`` (sent now, answered at the next :meth:`collect`)."""
+        """Send ``reset()`` of instance ``i`` (answered at the next :meth:`collect`)."""
         self._send(("reset", i))
         self._outstanding.append(("reset", i, 0))
+        self._eager and self._flush()
 
     def submit(self, i: int, call: RewardCall) -> None:
-        """Queue one ``compute`` of instance ``i`` (the worker gets copies of the arrays)."""
+        """Send one ``compute`` of instance ``i`` (the worker gets copies of the arrays), answered at the
+        next :meth:`collect`; written now, so that the worker computes it while the other envs step."""
         self.calls[i] += 1
         data = self._packer.pack(i, call, self._send)
         self._send(None if data is not None else
                    ("compute", i, call.s1, call.s2, call.a2, call.victory_status, call.s_o, call.reward_adv,
                     call.reward_opp, call.outcome, call.episode_step, call.win_rate), data)
         self._outstanding.append(("compute", i, self.calls[i]))
+        self._eager and self._flush()
 
     def collect(self) -> list[tuple[int, float, dict[str, float]]]:
         """Wait for every queued call; ``(instance, reward, components)`` of the computes, in order."""
@@ -286,9 +315,29 @@ class RewardWorker:
         self._flush()
         while self._outstanding:
             kind, i, n = self._outstanding[0]
-            msg = self._ready_frame()
-            if msg is None:
-                msg = self._frame(*self._limit(kind, i, n, envs, time.monotonic() - t0))
+            frame = self._next("an answer")
+            if frame is None:
+                frame = self._frame(*self._limit(kind, i, n, envs, time.monotonic() - t0))
+            start, end = frame
+            if self._buf[start] == _FAST_TAG:
+                keys = self._keys[i]
+                values = unpack_result(self._buf, start + 1, end, i, len(keys)) \
+                    if kind == "compute" and keys is not None else None
+                if values is None:
+                    self.close()
+                    raise RewardCodeError(f"{self.label}: the reward worker sent a malformed answer to "
+                                          f"{_what(kind, i, n)}; it was killed")
+                self._outstanding.popleft()
+                comps = dict(zip(keys, values[1:], strict=True))
+                if not all(-MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in values):  # NaN fails too
+                    try:
+                        check_output((values[0], comps), keys)
+                    except RewardOutputError as exc:
+                        raise RewardCodeError(f"{self.label}: {_what(kind, i, n)} returned a bad value: "
+                                              f"{exc}") from None
+                out.append((i, values[0], comps))
+                continue
+            msg = self._json(start, end, "an answer")
             if type(msg) is dict and "query" in msg:
                 self._answer(msg)
                 continue

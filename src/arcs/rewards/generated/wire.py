@@ -1,6 +1,6 @@
-"""The compact encoding of ``compute`` calls, trainer -> worker (pickle is 5x slower on small arrays).
+"""The compact encodings of ``compute`` calls (trainer -> worker) and of their results (worker -> trainer).
 
-A call whose values have the usual types (numeric arrays, ``victory_status``
+Calls (pickle is 5x slower on small arrays).  A call whose values have the usual types (numeric arrays, ``victory_status``
 None/"win"/"loss", an :class:`~arcs.games.base.Outcome` value or None, game
 rewards as ``float``/``numpy.float64``/small ``int``) is packed as a fixed
 header plus the raw bytes of its four arrays.  The arrays' dtypes and shapes
@@ -9,6 +9,14 @@ referred to by id.  The worker rebuilds each array as a fresh C-ordered copy
 of the same dtype, shape and values, and each scalar with its own type, so the
 code computes exactly what it would in-process.  Anything else falls back to
 pickle (the trainer is the only writer, the worker the only reader).
+
+Results.  A result that is a float and a dict of plain numbers under the names
+the instance returned last time is answered as raw float64s (:func:`pack_result`:
+the instance, the reward, the components in the order of those names), which the
+trainer reads with one ``struct`` call and checks itself (:func:`unpack_result`);
+no JSON, no names, no dict on the worker's side.  Everything else (the first
+result of an instance, new names, other types, errors) is a JSON answer.  Every
+answer is a tagged frame: :data:`FAST` or :data:`JSON` and its bytes.
 """
 
 from __future__ import annotations
@@ -21,12 +29,25 @@ import numpy as np
 
 COMPACT = b"C"
 PICKLED = b"P"
+FAST = b"F"  # worker -> trainer: a result as float64s (see the module docstring)
+JSON = b"J"  # worker -> trainer: any other answer, as JSON
 _STATUS = (None, "win", "loss")
 _OUTCOMES = (None, "attacker_win", "victim_win", "tie")
 # instance, layout, status, outcome, r_adv type, r_opp type, episode step, win rate, r_adv, r_opp
 _HEAD = struct.Struct("<IHBBBBqddd")
 _SCALAR_TYPES = (float, np.float64, int)
 MAX_LAYOUTS = 1000
+_INSTANCE = struct.Struct("<I")
+# the value types a fast result may hold: float() of each is what check_output would compute in-process
+_PLAIN = frozenset({float, int, bool, np.float64, np.float32, np.int64, np.int32, np.bool_})
+_VALUES: dict[int, struct.Struct] = {}
+
+
+def _values(n: int) -> struct.Struct:
+    s = _VALUES.get(n)
+    if s is None:
+        s = _VALUES[n] = struct.Struct(f"<{n}d")
+    return s
 
 
 def _scalar_code(x: Any) -> int:
@@ -72,19 +93,47 @@ class Unpacker:
     """The worker's side: the layouts announced so far, and the calls rebuilt from them."""
 
     def __init__(self) -> None:
-        self._layouts: dict[int, list[tuple[np.dtype, int, tuple[int, ...]]]] = {}
+        # per layout, for each array: dtype, element count, shape (None when 1-D), offset in the call's bytes
+        self._layouts: dict[int, list[tuple[np.dtype, int, tuple[int, ...] | None, int]]] = {}
 
     def add_layout(self, lid: int, spec: tuple) -> None:
-        self._layouts[lid] = [(np.dtype(d), math.prod(shape), tuple(shape)) for d, shape in spec]
+        arrays, off = [], 1 + _HEAD.size
+        for d, shape in spec:
+            dtype, count = np.dtype(d), math.prod(shape)
+            arrays.append((dtype, count, None if tuple(shape) == (count,) else tuple(shape), off))
+            off += count * dtype.itemsize
+        self._layouts[lid] = arrays
 
-    def unpack(self, data: bytes) -> tuple:
+    def unpack(self, data: bytes | bytearray) -> tuple:
         """The ``("compute", ...)`` operation from :meth:`Packer.pack`'s bytes."""
         i, lid, status, outcome, ta, to, step, win_rate, r_adv, r_opp = _HEAD.unpack_from(data, 1)
-        off = 1 + _HEAD.size
-        arrays = []
-        for dtype, count, shape in self._layouts[lid]:
-            arrays.append(np.frombuffer(data, dtype, count, off).reshape(shape).copy())
-            off += count * dtype.itemsize
-        s1, s2, a2, s_o = arrays
+        s1, s2, a2, s_o = (np.frombuffer(data, dtype, count, off).copy() if shape is None else
+                           np.frombuffer(data, dtype, count, off).reshape(shape).copy()
+                           for dtype, count, shape, off in self._layouts[lid])
         return ("compute", i, s1, s2, a2, _STATUS[status], s_o, _SCALAR_TYPES[ta](r_adv),
                 _SCALAR_TYPES[to](r_opp), _OUTCOMES[outcome], step, win_rate)
+
+
+def pack_result(i: int, r: Any, comps: dict, names: list[str] | None) -> bytes | None:
+    """The :data:`FAST` answer of instance ``i``'s result ``(r, comps)`` (runs in the worker).
+
+    None unless ``comps`` is a dict under exactly ``names`` (the names last sent to the trainer)
+    and every value is a plain number that fits a float: the JSON answer handles the rest.
+    """
+    if type(comps) is not dict or names is None or type(r) not in _PLAIN or list(comps) != names:
+        return None
+    values = comps.values()
+    if not all(type(v) in _PLAIN for v in values):
+        return None
+    try:
+        return FAST + _INSTANCE.pack(i) + _values(1 + len(names)).pack(r, *values)
+    except (OverflowError, struct.error):  # an int too large for a float: the JSON answer says so
+        return None
+
+
+def unpack_result(data: bytes, start: int, end: int, i: int, n_names: int) -> tuple[float, ...] | None:
+    """The float64s of the :data:`FAST` answer in ``data[start:end]`` (after its tag) to a call of
+    instance ``i`` with ``n_names`` known names; None when the answer does not fit that call."""
+    if end - start != 4 + 8 * (1 + n_names) or _INSTANCE.unpack_from(data, start)[0] != i:
+        return None
+    return _values(1 + n_names).unpack_from(data, start + 4)

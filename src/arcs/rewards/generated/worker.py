@@ -7,9 +7,12 @@ file.  It imports numpy and the curated namespace, warms up what numpy would
 otherwise load lazily, locks itself down (:func:`.lockdown.lock_down`), says
 ``ready``, and only then reads the reward source.
 
-Messages from the trainer are length-prefixed pickles (the worker trusts its
-trainer); every answer is a length-prefixed JSON object (the trainer trusts
-nothing the worker says, and checks each result itself).  Per operation:
+Messages from the trainer are length-prefixed pickles or compact calls
+(:mod:`.wire`; the worker trusts its trainer); every answer is a length-prefixed
+frame of raw float64s (a plain result under known names) or JSON (anything else);
+the trainer trusts nothing the worker says, and checks each result itself.  The
+worker answers each call as soon as it is computed and waits for the next one in
+a blocking read, so it computes while the trainer steps the other envs.  Per operation:
 
 - ``("load", source, n, gate)``: ``n`` instances of the ``RewardCalculator``, one per env;
 - ``("reset", i)``: ``reset()`` of instance ``i`` when it has one;
@@ -30,26 +33,31 @@ import sys
 import time
 from typing import Any
 
-from arcs.rewards.generated.wire import COMPACT, Unpacker
+from arcs.rewards.generated.wire import COMPACT, JSON, Unpacker, pack_result
 
 _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
 
 
 class _Pipe:
-    """Frames over one socket descriptor: blocking reads; answers gathered and written together
-    when the worker would wait for input (one wake-up of the trainer per batch of calls)."""
+    """Frames over one socket descriptor: blocking reads; the answers gathered so far are written
+    when the worker would wait for input (the trainer reads them all when it collects)."""
 
     def __init__(self, fd: int) -> None:
         self.fd = fd
         self.buf = bytearray()
+        self.pos = 0  # where the next unread frame starts in buf
         self.out = bytearray()
         self.pending: list[Any] = []  # operations that arrived while a victim query waited for its answer
         self.unpacker = Unpacker()
 
     def _need(self, n: int) -> None:
-        while len(self.buf) < n:
+        """At least ``n`` unread bytes in buf (written answers first: the worker is about to wait)."""
+        while len(self.buf) - self.pos < n:
             self.flush()
+            if self.pos:
+                del self.buf[:self.pos]
+                self.pos = 0
             chunk = os.read(self.fd, max(1 << 16, n - len(self.buf)))
             if not chunk:
                 os._exit(0)  # the trainer is gone
@@ -69,10 +77,11 @@ class _Pipe:
 
     def _frame(self) -> Any:
         self._need(4)
-        (n,) = _HEADER.unpack_from(self.buf)
+        (n,) = _HEADER.unpack_from(self.buf, self.pos)
         self._need(4 + n)
-        data = bytes(self.buf[4:4 + n])
-        del self.buf[:4 + n]
+        start = self.pos + 4
+        self.pos = start + n
+        data = self.buf[start:self.pos]
         if data[:1] == COMPACT:
             return self.unpacker.unpack(data)
         msg = pickle.loads(data[1:])  # noqa: S301 - from the trainer, which the worker trusts
@@ -82,10 +91,13 @@ class _Pipe:
         return msg
 
     def send(self, obj: Any) -> None:
-        """Queue one answer (written at the next :meth:`flush`)."""
-        data = json.dumps(obj, allow_nan=True).encode()
-        if len(data) > MAX_MESSAGE_BYTES:
-            data = json.dumps({"error": "the answer was too large", "kind": "OutputTooLarge"}).encode()
+        """Queue one answer (written at the next :meth:`flush`): ready bytes, or an object sent as JSON."""
+        if type(obj) is bytes:
+            data = obj
+        else:
+            data = JSON + json.dumps(obj, allow_nan=True).encode()
+            if len(data) > MAX_MESSAGE_BYTES:
+                data = JSON + json.dumps({"error": "the answer was too large", "kind": "OutputTooLarge"}).encode()
         self.out += _HEADER.pack(len(data))
         self.out += data
 
@@ -152,8 +164,14 @@ class _Worker:
 
         return victim_query
 
-    def _compact(self, i: int, enc: Any) -> list:
-        """The answer to a call: the names left out when they are those of the previous answer."""
+    def _result(self, i: int, out: Any) -> Any:
+        """The answer to a call: raw floats when the names are those last sent (:func:`.wire.pack_result`),
+        else the JSON-safe image, names left out when they are those of the previous answer."""
+        if type(out) in (tuple, list) and len(out) == 2:
+            fast = pack_result(i, out[0], out[1], self._last_keys[i])
+            if fast is not None:
+                return fast
+        enc = self._encode(out)
         if type(enc) is dict:
             return [enc]
         pairs = enc[1]
@@ -168,7 +186,7 @@ class _Worker:
         kind = "MemoryError" if isinstance(exc, MemoryError) else type(exc).__name__[:60]
         return {"error": f"{type(exc).__name__}: {self._short(exc)}", "kind": kind, "where": where}
 
-    def handle(self, msg: tuple) -> dict[str, Any]:
+    def handle(self, msg: tuple) -> Any:
         op = msg[0]
         if op == "compute":
             _, i, s1, s2, a2, vs, s_o, r_adv, r_opp, outcome, step, win_rate = msg
@@ -176,8 +194,7 @@ class _Worker:
             try:
                 obj.context = self._context(self._outcome(outcome) if outcome else None, step, win_rate,
                                             self._queries[i])
-                out = obj.compute(s1, s2, a2, vs, s_o, r_adv, r_opp)
-                return self._compact(i, self._encode(out))
+                return self._result(i, obj.compute(s1, s2, a2, vs, s_o, r_adv, r_opp))
             except BaseException as exc:  # noqa: BLE001 - SystemExit and KeyboardInterrupt fail the candidate
                 return self._fail(exc, "compute")
         if op == "reset":
@@ -220,11 +237,18 @@ def main(argv: list[str] | None = None) -> None:
         layers = [f"none ({exc})"]
     pipe.send({"ready": True, "layers": layers})
     flush_s, last = cfg["flush_s"], time.monotonic()
+    T = [0.0, 0.0, 0.0, 0]
     while True:
+        t0 = time.perf_counter()
         msg = pipe.recv()
+        t1 = time.perf_counter()
         if msg[0] == "exit":
             return
         pipe.send(worker.handle(msg))
+        t2 = time.perf_counter()
+        T[0] += t1 - t0; T[1] += t2 - t1; T[3] += 1
+        if T[3] % 4000 == 0:
+            print("recv %.1f handle %.1f us/op" % (1e6*T[0]/T[3], 1e6*T[1]/T[3]), flush=True)
         now = time.monotonic()
         if now - last > flush_s:  # a slow batch: show progress, so every call gets its own time limit
             pipe.flush()
