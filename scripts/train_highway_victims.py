@@ -25,8 +25,8 @@ import numpy as np
 from arcs.evaluation.evaluate import evaluate, random_policy, zero_policy
 from arcs.games import make_game
 from arcs.games.highway.reference import benign_policy, benign_spec
-from arcs.games.highway.victims import export_dqn
 from arcs.train.attacker_env import EnvSpec
+from arcs.victims.qnet import export_dqn
 
 DATA = Path(__file__).resolve().parents[1] / "src" / "arcs" / "victims" / "data"
 GAMES = ("highway-merge", "highway-exit", "highway-cutin")

@@ -7,9 +7,10 @@ pytest.importorskip("highway_env")
 
 from arcs.errors import ArcsError  # noqa: E402
 from arcs.games import make_game  # noqa: E402
-from arcs.games.highway.victims import QNetVictim, RuleVictim, load_dqn_victim  # noqa: E402
 from arcs.victims import builtin_dir, load_victim  # noqa: E402
 from arcs.victims.mlp import MLPPolicy  # noqa: E402
+from arcs.victims.qnet import QNetVictim, load_dqn_victim  # noqa: E402
+from arcs.victims.rule import RuleVictim  # noqa: E402
 
 GAMES = ["highway-merge", "highway-exit", "highway-cutin"]
 

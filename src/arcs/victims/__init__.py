@@ -8,14 +8,14 @@ schemes (``zoo:``, ``rule:``) with :func:`register_scheme`.
 from __future__ import annotations
 
 from collections.abc import Callable
-from importlib import resources
-from pathlib import Path
 
 from arcs.errors import ArcsError
 from arcs.games.base import Game
 from arcs.registry import Registry
 from arcs.victims.base import RandomVictim, Victim, ZeroVictim
+from arcs.victims.files import builtin_dir, builtin_names, check_obs_dim
 from arcs.victims.mlp import MLPPolicy, MLPVictim
+from arcs.victims.qnet import load_dqn_victim
 
 SchemeLoader = Callable[[str, Game, bool, "int | None"], Victim]
 SCHEMES: Registry[SchemeLoader] = Registry("victim scheme")
@@ -26,13 +26,14 @@ def register_scheme(name: str, summary: str, loader: SchemeLoader) -> None:
     SCHEMES.register(name, summary, lambda: loader)
 
 
-def builtin_dir() -> Path:
-    """Where the shipped built-in victim files live."""
-    return Path(str(resources.files("arcs.victims") / "data"))
+def _mlp_victim(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
+    policy = MLPPolicy.load(builtin_dir() / f"{arg}.npz")
+    check_obs_dim(policy.obs_dim, game, f"builtin:{arg}")
+    return MLPVictim(policy, f"builtin:{arg}", stochastic, seed)
 
 
-def builtin_names() -> list[str]:
-    return sorted(p.stem for p in builtin_dir().glob("*.npz"))
+# ``builtin:`` files dispatch on their ``meta["kind"]``: one line per kind of shipped victim.
+BUILTIN_KINDS: dict[str, SchemeLoader] = {"mlp": _mlp_victim, "qnet": load_dqn_victim}
 
 
 def _builtin(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
@@ -40,13 +41,10 @@ def _builtin(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim
     if not path.is_file():
         raise ArcsError(f"no built-in victim {arg!r}; shipped: {', '.join(builtin_names()) or 'none'} "
                         "(re-train with scripts/train_builtin_victims.py)")
-    policy = MLPPolicy.load(path)
-    if policy.meta.get("kind") == "qnet":  # discrete-action Q-network victims (the highway games)
-        from arcs.games.highway.victims import load_dqn_victim
-
-        return load_dqn_victim(arg, game, stochastic, seed)
-    check_obs_dim(policy.obs_dim, game, f"builtin:{arg}")
-    return MLPVictim(policy, f"builtin:{arg}", stochastic, seed)
+    kind = MLPPolicy.load(path).meta.get("kind", "mlp")
+    if kind not in BUILTIN_KINDS:
+        raise ArcsError(f"{path} holds a victim of unknown kind {kind!r}; known: {', '.join(BUILTIN_KINDS)}")
+    return BUILTIN_KINDS[kind](arg, game, stochastic, seed)
 
 
 def _sb3(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
@@ -58,13 +56,6 @@ def _sb3(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
     if shape is not None and len(shape) == 1:
         check_obs_dim(shape[0], game, victim.name)
     return victim
-
-
-def check_obs_dim(dim: int, game: Game, name: str) -> None:
-    want = game.victim_observation_space.shape[0]
-    if dim != want:
-        raise ArcsError(f"victim {name} expects {dim}-dimensional observations but game "
-                        f"{game.name} gives its victim {want}: pick a victim made for {game.name}")
 
 
 register_scheme("builtin", "victims trained and shipped by arcs: builtin:NAME", _builtin)
@@ -90,7 +81,7 @@ def _lazy_scheme(module: str, attr: str, extra: str) -> SchemeLoader:
 register_scheme("zoo", "original agent-zoo victims (MuJoCo games): zoo:GAME:vN or zoo:PATH.pkl",
                 _lazy_scheme("arcs.victims.zoo", "load_zoo_victim", "mujoco"))
 register_scheme("rule", "rule-based drivers for the highway games: rule:idm",
-                _lazy_scheme("arcs.games.highway.victims", "load_rule_victim", "highway"))
+                _lazy_scheme("arcs.victims.rule", "load_rule_victim", "highway"))
 
 
 def load_victim(spec: str | None, game: Game, stochastic: bool = False, seed: int | None = None) -> Victim:
@@ -103,5 +94,5 @@ def load_victim(spec: str | None, game: Game, stochastic: bool = False, seed: in
     return loader(arg, game, stochastic, seed)
 
 
-__all__ = ["SCHEMES", "MLPPolicy", "MLPVictim", "RandomVictim", "Victim", "ZeroVictim",
-           "builtin_names", "load_victim", "register_scheme"]
+__all__ = ["BUILTIN_KINDS", "SCHEMES", "MLPPolicy", "MLPVictim", "RandomVictim", "Victim", "ZeroVictim", "builtin_dir",
+           "builtin_names", "check_obs_dim", "load_victim", "register_scheme"]

@@ -1,20 +1,9 @@
-"""Victims for the highway games: the rule-based IDM/MOBIL driver and Q-network (DQN) drivers.
+"""Q-network victims (``builtin:highway-*-dqn``): a DQN's Q-network in the MLP victim file format.
 
-``rule:idm``
-    The victim car becomes an ``IDMVehicle`` driven inside the simulator by
-    IDM (speed) and MOBIL (lane changes) with the scenario's lane-targeted
-    route.  Its action is always 0 (IDLE), which the game reads as "drive by
-    the rules"; any other action given to the game in its place (a
-    critical-state perturbation) is applied on top of the rules as an
-    override (lane-change request, or +-5 m/s of desired speed).
-
-Q-network victims (``builtin:highway-*-dqn``)
-    A DQN's Q-network stored in the MLP victim file format (hidden layers,
-    then one output per meta-action; ``meta["kind"] == "qnet"``).  The victim
-    acts greedily (epsilon-greedy with ``EPSILON`` when stochastic).  The
-    plain ``builtin:`` loader turns the file into an MLP victim that returns
-    the 5 Q-values; the highway games accept such a score vector and take its
-    largest entry, so both loaders drive the car the same way.
+The file holds hidden layers, then one output per meta-action, with
+``meta["kind"] == "qnet"``; ``builtin:`` files dispatch on that kind (see
+:data:`arcs.victims.BUILTIN_KINDS`).  The victim acts greedily
+(epsilon-greedy with ``EPSILON`` when stochastic).
 """
 
 from __future__ import annotations
@@ -22,38 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from arcs.errors import ArcsError
+from arcs.victims.files import builtin_dir, check_obs_dim
 from arcs.victims.mlp import MLPPolicy
 
 EPSILON = 0.05
-RULES = ("idm",)
-
-
-class RuleVictim:
-    """A victim whose car is driven by the simulator's IDM/MOBIL rules (its action is IDLE = 0)."""
-
-    def __init__(self, rule: str = "idm") -> None:
-        self.name = f"rule:{rule}"
-        self._idle = np.asarray(0, dtype=np.int64)
-
-    def reset(self, seed: int | None = None) -> None:
-        pass
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        return self._idle.copy()
-
-    def query(self, obs: np.ndarray) -> np.ndarray:
-        return self._idle.copy()
-
-
-def load_rule_victim(arg: str, game, stochastic: bool = False, seed: int | None = None) -> RuleVictim:
-    """``rule:idm`` for a highway game: switches the game's victim car to the IDM driver."""
-    rule = arg or "idm"
-    if rule not in RULES:
-        raise ArcsError(f"unknown rule victim {rule!r}; known: {', '.join(RULES)}")
-    if not callable(getattr(game, "set_drivers", None)):
-        raise ArcsError(f"rule:{rule} drives highway games only, not {getattr(game, 'name', game)!r}")
-    game.set_drivers(victim="idm")
-    return RuleVictim(rule)
 
 
 class QNetVictim:
@@ -88,8 +49,6 @@ def is_qnet(policy: MLPPolicy) -> bool:
 
 def load_dqn_victim(arg: str, game, stochastic: bool = False, seed: int | None = None) -> QNetVictim:
     """``NAME`` -> the shipped Q-network victim ``victims/data/NAME.npz`` (e.g. ``highway-merge-dqn``)."""
-    from arcs.victims import builtin_dir, check_obs_dim
-
     path = builtin_dir() / f"{arg}.npz"
     policy = MLPPolicy.load(path)
     if not is_qnet(policy):
