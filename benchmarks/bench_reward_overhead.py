@@ -15,7 +15,9 @@ same run:
 
 The share = reward time / vec-env step time is measured on the same steps, so it is
 robust to other load on a shared machine (target <= 10%).  Medians over
-interleaved repeats, with the min-max range.
+interleaved repeats, with the min-max range; the machine's load average is
+printed with the results (on a busy machine the worker cannot compute on a
+core of its own, so its time adds to the trainer's; ``taskset`` pins the run).
 
     python benchmarks/bench_reward_overhead.py [--steps 2000] [--repeats 3] [--games sumo2d,pass2d]
 """
@@ -23,6 +25,7 @@ interleaved repeats, with the min-max range.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -165,8 +168,11 @@ def main() -> None:
                 us_in, share_in = run(game, src, args.steps, args.n_envs, worker=False)
                 us_w, share_w = run(game, src, args.steps, args.n_envs, worker=True)
                 rows[n].append((us_in, share_in, us_w, share_w))
+        load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+        cpus = len(os.sched_getaffinity(0))
         print(f"\n{game}: share of vec-env step time spent on the reward, {args.n_envs} envs "
-              f"(median [min, max] of {args.repeats} runs of {args.steps} steps)")
+              f"(median [min, max] of {args.repeats} runs of {args.steps} steps; load average {load}, "
+              f"{cpus} of {os.cpu_count()} CPUs allowed)")
         print(f"{'reward':24s} {'in-process us/step':>18s} {'share':>20s} {'worker us/step':>15s} {'share':>20s}")
         for n, r in rows.items():
             cols = []

@@ -157,6 +157,36 @@ def test_worker_results_of_the_escapes_show_the_kernel_refused(world):
     assert error is None and not any(SECRET in k for k in res[0][2])
 
 
+@pytest.mark.parametrize("forged, needle", [
+    ('pack("<4d", i, 1, float("nan"), 1.0)', "not finite"),
+    ('pack("<4d", i, 1, 1e12, 1.0)', "above the bound"),
+    ('pack("<4d", i, 1, 1.0, float("inf"))', "not finite"),
+    ('pack("<4d", i + 1, 1, 1.0, 1.0)', "malformed answer"),  # another env's slot
+    ('pack("<5d", i, 2, 1.0, 1.0, 1.0)', "malformed answer"),  # more values than names
+    ('b"x" * 13', "malformed answer"),
+])
+def test_forged_binary_answers_are_refused_by_the_trainer(forged, needle, world):
+    """The raw-float answers are checked in the trainer: a worker taken over by the code cannot
+    slip a bad value, another env's slot or a misaligned record through them."""
+    src = ESCAPE + """
+class RewardCalculator:
+    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
+        self = _frame_with("pack_result")
+        g = self.f_globals
+        pack = g["struct"].pack
+
+        def forge(me, i, out):  # the first answer of an instance sends its names as JSON
+            return me._compact(i, me._encode(out)) if me._last_keys[i] is None else FORGED
+
+        self = g["_Worker"]
+        self._result = forge
+        return 1.0, {"a": 1.0}
+""".replace("FORGED", forged)
+    _, error, pid = run_in_worker(src, world["tmp"] / "f.log", steps=3, n=2)
+    assert error is not None and needle in error and "\n" not in error, error
+    assert not alive(pid)
+
+
 def test_kernel_filter_refuses_open_with_the_gate_disabled(world):
     """The boundary holds on its own: the real ``open``, reached by a frame walk the gate would
     refuse, is refused by the kernel inside the worker."""
@@ -384,7 +414,8 @@ def test_attack_time_limit_ends_the_run_cleanly_and_a_benign_run_finishes(tmp_pa
     rc = main(["attack", "--game", "sumo2d", "--reward", str(benign), "--steps", "100000", "--time-limit", "3",
                "--out", str(tmp_path / "slow"), *TINY])
     err = capsys.readouterr().err
-    assert rc == 2 and "time limit of 3 s" in err
+    # the budget stops training after a step, or a wait on the worker when it falls inside one
+    assert rc == 2 and ("time limit of 3 s" in err or "reached its time limit during" in err), err
     assert '"failed"' in (tmp_path / "slow" / "status.json").read_text()
     rc = main(["attack", "--game", "sumo2d", "--reward", str(benign), "--steps", "256",
                "--out", str(tmp_path / "ok"), *TINY])

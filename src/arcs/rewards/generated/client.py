@@ -1,13 +1,15 @@
 """The trainer's side of the sandbox worker: start it, send it calls, bound its time, check its answers.
 
 :class:`RewardWorker` runs one reward source as ``n`` instances (one per env)
-in a locked-down worker process (:mod:`.worker`, :mod:`.lockdown`).  Each call
-is written as the env that makes it steps (:meth:`RewardWorker.submit`: a
-compact binary call, :mod:`.wire`), so the worker computes while the trainer
-steps the other envs; the trainer waits once per vector-env step, when it
-collects all the answers (:meth:`RewardWorker.collect`) in as few reads as have
-arrived.  A plain result comes back as raw float64s under the names the
-instance sent before (checked here when they change), anything else as JSON.
+in a locked-down worker process (:mod:`.worker`, :mod:`.lockdown`).  Calls are
+queued as the envs step (:meth:`RewardWorker.submit`: compact binary calls,
+:mod:`.wire`) and sent in one write when they are collected, once per
+vector-env step (:meth:`RewardWorker.collect`); the worker answers them in one
+write too: one round trip per step.  Plain results come back as one block of
+raw float64s under the names each instance sent before (checked here when they
+change), anything else as JSON.  (Writing each call as its env steps would let
+the worker compute meanwhile, but on a busy machine every write wakes the worker
+on the trainer's core: measured slower, see docs/security.md.)
 
 Time: every call (``compute``, ``reset``, the loading) must answer within
 ``call_timeout_s`` of the trainer starting to wait for it; the trainer waits
@@ -36,7 +38,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -49,7 +51,7 @@ from arcs.rewards.generated.output import (
     check_encoded,
     check_output,
 )
-from arcs.rewards.generated.wire import FAST, JSON, PICKLED, Packer, unpack_result
+from arcs.rewards.generated.wire import FAST, JSON, PICKLED, Packer, unpack_results
 
 _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
@@ -120,7 +122,6 @@ class RewardWorker:
         self._outstanding: deque[tuple[str, int, int]] = deque()
         self._buf = bytearray()  # what the worker sent; frames before _pos are read
         self._pos = 0
-        self._eager = os.environ.get('ARCS_EAGER') == '1'
         self._out = bytearray()
         self._packer = Packer()
         self.layers: list[str] = []
@@ -291,21 +292,18 @@ class RewardWorker:
 
     # -- calls -----------------------------------------------------------------------------------
     def submit_reset(self, i: int) -> None:
-        """Send ``reset()`` of instance ``i`` (answered at the next :meth:`collect`)."""
+        """Queue ``reset()`` of instance ``i`` (sent and answered at the next :meth:`collect`)."""
         self._send(("reset", i))
         self._outstanding.append(("reset", i, 0))
-        self._eager and self._flush()
 
     def submit(self, i: int, call: RewardCall) -> None:
-        """Send one ``compute`` of instance ``i`` (the worker gets copies of the arrays), answered at the
-        next :meth:`collect`; written now, so that the worker computes it while the other envs step."""
+        """Queue one ``compute`` of instance ``i`` (the worker gets copies of the arrays)."""
         self.calls[i] += 1
         data = self._packer.pack(i, call, self._send)
         self._send(None if data is not None else
                    ("compute", i, call.s1, call.s2, call.a2, call.victory_status, call.s_o, call.reward_adv,
                     call.reward_opp, call.outcome, call.episode_step, call.win_rate), data)
         self._outstanding.append(("compute", i, self.calls[i]))
-        self._eager and self._flush()
 
     def collect(self) -> list[tuple[int, float, dict[str, float]]]:
         """Wait for every queued call; ``(instance, reward, components)`` of the computes, in order."""
@@ -320,22 +318,7 @@ class RewardWorker:
                 frame = self._frame(*self._limit(kind, i, n, envs, time.monotonic() - t0))
             start, end = frame
             if self._buf[start] == _FAST_TAG:
-                keys = self._keys[i]
-                values = unpack_result(self._buf, start + 1, end, i, len(keys)) \
-                    if kind == "compute" and keys is not None else None
-                if values is None:
-                    self.close()
-                    raise RewardCodeError(f"{self.label}: the reward worker sent a malformed answer to "
-                                          f"{_what(kind, i, n)}; it was killed")
-                self._outstanding.popleft()
-                comps = dict(zip(keys, values[1:], strict=True))
-                if not all(-MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in values):  # NaN fails too
-                    try:
-                        check_output((values[0], comps), keys)
-                    except RewardOutputError as exc:
-                        raise RewardCodeError(f"{self.label}: {_what(kind, i, n)} returned a bad value: "
-                                              f"{exc}") from None
-                out.append((i, values[0], comps))
+                self._fast(start + 1, end, out)
                 continue
             msg = self._json(start, end, "an answer")
             if type(msg) is dict and "query" in msg:
@@ -362,6 +345,33 @@ class RewardWorker:
         for j in envs:
             self._episode_wait[j] += waited
         return out
+
+    def _fast(self, start: int, end: int, out: list[tuple[int, float, dict[str, float]]]) -> None:
+        """The results in the :data:`.wire.FAST` frame ``_buf[start:end]``, checked against the calls they answer."""
+        values = unpack_results(self._buf, start, end)
+        if values is None or not values:
+            self._malformed()
+        bounded = all(-MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in values)  # NaN is out of bounds too
+        k = 0
+        while k < len(values):
+            kind, i, n = self._outstanding[0] if self._outstanding else ("none", 0, 0)
+            keys = self._keys[i] if kind == "compute" else None
+            if keys is None or k + 3 + len(keys) > len(values) or values[k] != i or values[k + 1] != len(keys):
+                self._malformed(kind, i, n)
+            r, comps = values[k + 2], dict(zip(keys, values[k + 3:k + 3 + len(keys)], strict=True))
+            if not bounded:
+                try:
+                    check_output((r, comps), keys)
+                except RewardOutputError as exc:
+                    raise RewardCodeError(f"{self.label}: {_what(kind, i, n)} returned a bad value: {exc}") from None
+            self._outstanding.popleft()
+            out.append((i, r, comps))
+            k += 3 + len(keys)
+
+    def _malformed(self, kind: str = "", i: int = 0, n: int = 0) -> NoReturn:
+        self.close()
+        what = _what(kind, i, n) if kind in ("compute", "reset", "load") else "a call"
+        raise RewardCodeError(f"{self.label}: the reward worker sent a malformed answer to {what}; it was killed")
 
     def _limit(self, kind: str, i: int, n: int, envs: set[int], waited: float) -> tuple[float, str, str]:
         """(seconds, what, which limit) for waiting on the next answer."""

@@ -12,11 +12,12 @@ pickle (the trainer is the only writer, the worker the only reader).
 
 Results.  A result that is a float and a dict of plain numbers under the names
 the instance returned last time is answered as raw float64s (:func:`pack_result`:
-the instance, the reward, the components in the order of those names), which the
-trainer reads with one ``struct`` call and checks itself (:func:`unpack_result`);
-no JSON, no names, no dict on the worker's side.  Everything else (the first
-result of an instance, new names, other types, errors) is a JSON answer.  Every
-answer is a tagged frame: :data:`FAST` or :data:`JSON` and its bytes.
+the instance, the number of names, the reward, the components in the order of
+those names); consecutive such answers share one frame, which the trainer reads
+in one call and checks itself (:func:`unpack_results`): no JSON, no names, no
+dict on the worker's side.  Everything else (the first result of an instance,
+new names, other types, errors) is a JSON answer.  Every frame is tagged:
+:data:`FAST` or :data:`JSON`, then its bytes.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import numpy as np
 
 COMPACT = b"C"
 PICKLED = b"P"
-FAST = b"F"  # worker -> trainer: a result as float64s (see the module docstring)
+FAST = b"F"  # worker -> trainer: results as float64s (see the module docstring)
 JSON = b"J"  # worker -> trainer: any other answer, as JSON
 _STATUS = (None, "win", "loss")
 _OUTCOMES = (None, "attacker_win", "victim_win", "tie")
@@ -37,7 +38,6 @@ _OUTCOMES = (None, "attacker_win", "victim_win", "tie")
 _HEAD = struct.Struct("<IHBBBBqddd")
 _SCALAR_TYPES = (float, np.float64, int)
 MAX_LAYOUTS = 1000
-_INSTANCE = struct.Struct("<I")
 # the value types a fast result may hold: float() of each is what check_output would compute in-process
 _PLAIN = frozenset({float, int, bool, np.float64, np.float32, np.int64, np.int32, np.bool_})
 _VALUES: dict[int, struct.Struct] = {}
@@ -107,15 +107,19 @@ class Unpacker:
     def unpack(self, data: bytes | bytearray) -> tuple:
         """The ``("compute", ...)`` operation from :meth:`Packer.pack`'s bytes."""
         i, lid, status, outcome, ta, to, step, win_rate, r_adv, r_opp = _HEAD.unpack_from(data, 1)
-        s1, s2, a2, s_o = (np.frombuffer(data, dtype, count, off).copy() if shape is None else
-                           np.frombuffer(data, dtype, count, off).reshape(shape).copy()
-                           for dtype, count, shape, off in self._layouts[lid])
+        (d1, n1, h1, o1), (d2, n2, h2, o2), (d3, n3, h3, o3), (d4, n4, h4, o4) = self._layouts[lid]
+        s1, s2, a2, s_o = (np.frombuffer(data, d1, n1, o1), np.frombuffer(data, d2, n2, o2),
+                           np.frombuffer(data, d3, n3, o3), np.frombuffer(data, d4, n4, o4))
+        if h1 is not None or h2 is not None or h3 is not None or h4 is not None:  # not all 1-D
+            s1, s2, a2, s_o = (a if h is None else a.reshape(h) for a, h in ((s1, h1), (s2, h2), (a2, h3), (s_o, h4)))
+        s1, s2, a2, s_o = s1.copy(), s2.copy(), a2.copy(), s_o.copy()
         return ("compute", i, s1, s2, a2, _STATUS[status], s_o, _SCALAR_TYPES[ta](r_adv),
                 _SCALAR_TYPES[to](r_opp), _OUTCOMES[outcome], step, win_rate)
 
 
 def pack_result(i: int, r: Any, comps: dict, names: list[str] | None) -> bytes | None:
-    """The :data:`FAST` answer of instance ``i``'s result ``(r, comps)`` (runs in the worker).
+    """The record of instance ``i``'s result ``(r, comps)`` in a :data:`FAST` answer (runs in the worker):
+    float64s ``i, len(names), r, *comps.values()``.
 
     None unless ``comps`` is a dict under exactly ``names`` (the names last sent to the trainer)
     and every value is a plain number that fits a float: the JSON answer handles the rest.
@@ -123,17 +127,17 @@ def pack_result(i: int, r: Any, comps: dict, names: list[str] | None) -> bytes |
     if type(comps) is not dict or names is None or type(r) not in _PLAIN or list(comps) != names:
         return None
     values = comps.values()
-    if not all(type(v) in _PLAIN for v in values):
+    if not _PLAIN.issuperset(map(type, values)):
         return None
     try:
-        return FAST + _INSTANCE.pack(i) + _values(1 + len(names)).pack(r, *values)
+        return _values(3 + len(names)).pack(i, len(names), r, *values)
     except (OverflowError, struct.error):  # an int too large for a float: the JSON answer says so
         return None
 
 
-def unpack_result(data: bytes, start: int, end: int, i: int, n_names: int) -> tuple[float, ...] | None:
-    """The float64s of the :data:`FAST` answer in ``data[start:end]`` (after its tag) to a call of
-    instance ``i`` with ``n_names`` known names; None when the answer does not fit that call."""
-    if end - start != 4 + 8 * (1 + n_names) or _INSTANCE.unpack_from(data, start)[0] != i:
+def unpack_results(data: bytes | bytearray, start: int, end: int) -> list[float] | None:
+    """The float64s of the records of the :data:`FAST` answer in ``data[start:end]`` (after its tag);
+    None when it is no whole number of floats.  The caller checks every record against its call."""
+    if (end - start) % 8:
         return None
-    return _values(1 + n_names).unpack_from(data, start + 4)
+    return np.frombuffer(data, "<f8", (end - start) // 8, start).tolist()

@@ -11,8 +11,8 @@ Messages from the trainer are length-prefixed pickles or compact calls
 (:mod:`.wire`; the worker trusts its trainer); every answer is a length-prefixed
 frame of raw float64s (a plain result under known names) or JSON (anything else);
 the trainer trusts nothing the worker says, and checks each result itself.  The
-worker answers each call as soon as it is computed and waits for the next one in
-a blocking read, so it computes while the trainer steps the other envs.  Per operation:
+answers to a batch of calls are written together when the worker would wait for
+the next one (consecutive float answers in one frame).  Per operation:
 
 - ``("load", source, n, gate)``: ``n`` instances of the ``RewardCalculator``, one per env;
 - ``("reset", i)``: ``reset()`` of instance ``i`` when it has one;
@@ -33,7 +33,7 @@ import sys
 import time
 from typing import Any
 
-from arcs.rewards.generated.wire import COMPACT, JSON, Unpacker, pack_result
+from arcs.rewards.generated.wire import COMPACT, FAST, JSON, Unpacker, pack_result
 
 _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
@@ -48,6 +48,7 @@ class _Pipe:
         self.buf = bytearray()
         self.pos = 0  # where the next unread frame starts in buf
         self.out = bytearray()
+        self.fast = bytearray()  # the records of the FAST frame being gathered (the latest answers)
         self.pending: list[Any] = []  # operations that arrived while a victim query waited for its answer
         self.unpacker = Unpacker()
 
@@ -76,12 +77,14 @@ class _Pipe:
             self.pending.append(msg)
 
     def _frame(self) -> Any:
-        self._need(4)
-        (n,) = _HEADER.unpack_from(self.buf, self.pos)
-        self._need(4 + n)
-        start = self.pos + 4
-        self.pos = start + n
-        data = self.buf[start:self.pos]
+        buf, pos = self.buf, self.pos
+        if len(buf) - pos < 4 or len(buf) - pos < 4 + _HEADER.unpack_from(buf, pos)[0]:
+            self._need(4)
+            self._need(4 + _HEADER.unpack_from(self.buf, self.pos)[0])
+            buf, pos = self.buf, self.pos
+        start = pos + 4
+        self.pos = end = start + _HEADER.unpack_from(buf, pos)[0]
+        data = buf[start:end]
         if data[:1] == COMPACT:
             return self.unpacker.unpack(data)
         msg = pickle.loads(data[1:])  # noqa: S301 - from the trainer, which the worker trusts
@@ -91,17 +94,29 @@ class _Pipe:
         return msg
 
     def send(self, obj: Any) -> None:
-        """Queue one answer (written at the next :meth:`flush`): ready bytes, or an object sent as JSON."""
+        """Queue one answer (written at the next :meth:`flush`): a result record
+        (:func:`.wire.pack_result`, gathered with the records before it), or an object sent as JSON."""
         if type(obj) is bytes:
-            data = obj
-        else:
-            data = JSON + json.dumps(obj, allow_nan=True).encode()
-            if len(data) > MAX_MESSAGE_BYTES:
-                data = JSON + json.dumps({"error": "the answer was too large", "kind": "OutputTooLarge"}).encode()
+            self.fast += obj
+            if len(self.fast) > MAX_MESSAGE_BYTES // 2:
+                self._close_fast()
+            return
+        self._close_fast()
+        data = JSON + json.dumps(obj, allow_nan=True).encode()
+        if len(data) > MAX_MESSAGE_BYTES:
+            data = JSON + json.dumps({"error": "the answer was too large", "kind": "OutputTooLarge"}).encode()
         self.out += _HEADER.pack(len(data))
         self.out += data
 
+    def _close_fast(self) -> None:
+        if self.fast:
+            self.out += _HEADER.pack(1 + len(self.fast))
+            self.out += FAST
+            self.out += self.fast
+            self.fast = bytearray()
+
     def flush(self) -> None:
+        self._close_fast()
         data, self.out = self.out, bytearray()
         view = memoryview(data)
         while view:
@@ -166,12 +181,15 @@ class _Worker:
 
     def _result(self, i: int, out: Any) -> Any:
         """The answer to a call: raw floats when the names are those last sent (:func:`.wire.pack_result`),
-        else the JSON-safe image, names left out when they are those of the previous answer."""
+        else the JSON-safe image (:meth:`_compact`)."""
         if type(out) in (tuple, list) and len(out) == 2:
             fast = pack_result(i, out[0], out[1], self._last_keys[i])
             if fast is not None:
                 return fast
-        enc = self._encode(out)
+        return self._compact(i, self._encode(out))
+
+    def _compact(self, i: int, enc: Any) -> list:
+        """A JSON answer: the names left out when they are those of the previous answer."""
         if type(enc) is dict:
             return [enc]
         pairs = enc[1]
@@ -237,18 +255,11 @@ def main(argv: list[str] | None = None) -> None:
         layers = [f"none ({exc})"]
     pipe.send({"ready": True, "layers": layers})
     flush_s, last = cfg["flush_s"], time.monotonic()
-    T = [0.0, 0.0, 0.0, 0]
     while True:
-        t0 = time.perf_counter()
         msg = pipe.recv()
-        t1 = time.perf_counter()
         if msg[0] == "exit":
             return
         pipe.send(worker.handle(msg))
-        t2 = time.perf_counter()
-        T[0] += t1 - t0; T[1] += t2 - t1; T[3] += 1
-        if T[3] % 4000 == 0:
-            print("recv %.1f handle %.1f us/op" % (1e6*T[0]/T[3], 1e6*T[1]/T[3]), flush=True)
         now = time.monotonic()
         if now - last > flush_s:  # a slow batch: show progress, so every call gets its own time limit
             pipe.flush()
