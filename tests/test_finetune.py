@@ -73,6 +73,10 @@ def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path):
     assert sorted({r["refit"] for r in refit_rows}) == [1, 2, 3, 4] and all("nu1" in r for r in refit_rows)
     # the final mask is the one re-fitted last (its rows include every re-fit's updates)
     assert summary["mask_final"]["updates"] == summary["mask"]["updates"] + 4
+    # re-fits train a copy: the initial mask and its duals are reported as mask/ saved them
+    saved = folder.read("mask/mask_duals.json")
+    assert (summary["mask"]["nu1"], summary["mask"]["nu2"], summary["mask"]["updates"]) == \
+        (saved["nu1"], saved["nu2"], len(saved["rows"]))
     # R_ft's terms reach the phase's metrics.jsonl (and TensorBoard) every rollout
     metrics = [json.loads(line) for line in (folder.path / "cs" / "metrics.jsonl").read_text().splitlines()]
     assert sum("delta_obs_neutral" in r for r in metrics) >= 2

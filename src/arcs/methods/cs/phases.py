@@ -202,9 +202,10 @@ def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[s
         say(f"[{run.label} cs] {schedule.message()}")
         with open(pre.models_path, "rb") as f:
             models = pickle.load(f)
-        # a resumed phase continues from the mask of its last re-fit
+        # a resumed phase continues from the mask of its last re-fit; re-fits train a copy read from disk,
+        # so the initial mask (validated against the pre-trained attacker) is left as it was
         latest = _load_mask(ft.path, "mask_latest") if (ft.path / "mask_latest_duals.json").is_file() \
-            else initial.result
+            else _load_mask(initial.folder.path, "mask")
         state = {"result": latest, "refits": int(ft.read("refits.json")["refits"])
                  if (ft.path / "refits.json").is_file() else 0}
 
