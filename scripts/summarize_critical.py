@@ -1,7 +1,8 @@
 """Tabulate perturbation validations (the paper's Table 2) across seeds.
 
 Reads every ``critical.json`` (``arcs critical`` run folders) and every CS cell's
-``eval.json`` (``perturbation_validation``) under the given folders, groups them
+``eval.json`` (the final mask against the final attacker, and the first mask against
+the pre-trained attacker) under the given folders, groups them
 by cell (the folder above ``seedS``), and prints Markdown: per seed the three
 rates with Wilson intervals and whether critical beats random, and across
 seeds the mean of each condition with a Student-t 95% interval.
@@ -35,8 +36,12 @@ def collect(roots: list[Path]) -> dict[str, list[tuple[str, dict, dict]]]:
         for path in sorted(root.rglob("eval.json")):
             d = json.loads(path.read_text())
             if "perturbation_validation" in d:
-                cells.setdefault(str(path.parent.parent.relative_to(root)), []).append(
+                cell = str(path.parent.parent.relative_to(root))
+                cells.setdefault(f"{cell}: final mask vs final attacker", []).append(
                     (path.parent.name, d["perturbation_validation"], d.get("mask_final", d["mask"])))
+                if "perturbation_validation_pre" in d:
+                    cells.setdefault(f"{cell}: first mask vs pre-trained attacker", []).append(
+                        (path.parent.name, d["perturbation_validation_pre"], d["mask"]))
     return cells
 
 
