@@ -95,6 +95,8 @@ def test_eval_and_record_work_on_every_phase_of_a_cs_run_folder(tmp_path, capsys
                  "--n-steps", "128", "--batch-size", "128", "--eval-episodes", "4", "--out", str(run),
                  "--config", str(_cs_tiny_config(tmp_path))]) == 0
     capsys.readouterr()
+    assert main(["attack", "--resume", "--out", str(run)]) == 0  # a finished run is only re-reported
+    assert f"{run} is already finished; its results:" in capsys.readouterr().out
     assert main(["eval", "--run", str(run), "--episodes", "4", "--references", "",
                  "--json", str(tmp_path / "final.json")]) == 0
     final = json.loads((tmp_path / "final.json").read_text())

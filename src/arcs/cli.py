@@ -186,6 +186,8 @@ def cmd_attack(args: argparse.Namespace) -> int:
         if args.reward is not None:
             check_reward_source(read_reward_file(args.reward), cfg.game, cfg.victim,
                                 what=f"reward file {args.reward}")
+        if args.resume and args.out is not None and _finished(args.out):
+            print(f"{args.out} is already finished; its results:")
         folder, summary = run_attack(cfg, args.out, resume=args.resume, time_limit_s=args.time_limit)
     print_summary(summary)
     if args.unsafe_in_process:
@@ -195,6 +197,15 @@ def cmd_attack(args: argparse.Namespace) -> int:
     if report.is_file():
         print(f"report: {report}")
     return 0
+
+
+def _finished(out: Path) -> bool:
+    """Whether ``out`` is a run folder whose run finished (so ``--resume`` only re-reports it)."""
+    status = out / "status.json"
+    try:
+        return json.loads(status.read_text()).get("state") == "finished" and (out / "eval.json").is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def print_summary(summary: dict[str, Any]) -> None:
