@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from arcs.evaluation.stats import Interval, mean_interval, wilson
+from arcs.evaluation.stats import Interval, wilson
 from arcs.games.base import Outcome
 from arcs.train.attacker_env import EnvSpec
 from arcs.victims.base import sample_uniform
@@ -142,14 +142,3 @@ def reference_spec(name: str, spec: EnvSpec) -> EnvSpec:
 
         return benign_spec(spec)
     return spec
-
-
-def across_seeds(results: list[EvalResult]) -> dict[str, Any]:
-    """Mean success rate across seeds with a Student-t interval, plus each seed's Wilson interval."""
-    rates = [r.success.value for r in results]
-    return {
-        "seeds": len(results),
-        "mean_success": mean_interval(rates, bounds=(0.0, 1.0)).as_dict(),
-        "per_seed": [r.success.as_dict() for r in results],
-        "pooled": wilson(sum(r.attacker_wins for r in results), sum(r.episodes for r in results)).as_dict(),
-    }

@@ -20,9 +20,6 @@ class Interval:
     low: float
     high: float
 
-    def overlaps(self, other: Interval) -> bool:
-        return self.low <= other.high and other.low <= self.high
-
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
 

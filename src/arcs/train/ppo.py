@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
-import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
@@ -190,7 +189,3 @@ def load_attacker(model_path: Path, norm_path: Path | None) -> tuple[PPO, VecNor
             vecnorm = pickle.load(f)
         vecnorm.training = False
     return model, vecnorm
-
-
-def obs_dim_of(model: PPO) -> int:
-    return int(np.prod(model.observation_space.shape))
