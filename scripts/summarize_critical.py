@@ -16,13 +16,13 @@ import json
 import sys
 from pathlib import Path
 
-from arcs.evaluation.stats import mean_interval
+from arcs.evaluation.stats import Interval, mean_interval
 
 CONDITIONS = ("none", "random", "critical")
 
 
 def _iv(d: dict) -> str:
-    return f"{d['value']:.3f} [{d['low']:.3f}, {d['high']:.3f}]"
+    return str(Interval.from_dict(d))
 
 
 def collect(roots: list[Path]) -> dict[str, list[tuple[str, dict, dict]]]:
@@ -57,7 +57,7 @@ def markdown(cells: dict[str, list[tuple[str, dict, dict]]]) -> str:
             means = []
             for k in CONDITIONS:
                 m = mean_interval([t[k]["victim_failure_rate"]["value"] for _, t, _ in runs], bounds=(0.0, 1.0))
-                means.append(f"**{m.value:.3f} [{m.low:.3f}, {m.high:.3f}]**")
+                means.append(f"**{m}**")
             beats = sum(t["critical_beats_random"] for _, t, _ in runs)
             lines.append(f"| {cell} | mean of {len(runs)} | {' | '.join(means)} | {beats} of {len(runs)} | |")
     return "\n".join(lines)

@@ -26,7 +26,6 @@ from arcs.victims.base import sample_uniform
 SingleAttacker = Callable[[np.ndarray], np.ndarray]  # one observation -> one action
 BatchAttacker = Callable[[np.ndarray], np.ndarray]  # observations (n, d) -> actions (n, ...)
 
-REFERENCE_NAMES = ("zero", "random")
 PHASES = ("pre", "plain", "cs")
 
 
@@ -88,8 +87,10 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
     text = str(spec)
     space = game.attacker_action_space
     if text == "zero":
-        zero = np.zeros(space.shape, dtype=space.dtype) if isinstance(space, gym.spaces.Box) else np.int64(0)
-        return Attacker("zero", lambda obs: zero, lambda obs: np.stack([zero] * len(obs)))
+        from arcs.train.policies import attacker_function
+
+        zero = attacker_function(None, None, space)
+        return Attacker("zero", zero, _batched(zero))
     if text == "random":
         rng = np.random.default_rng(seed)
 
@@ -101,7 +102,7 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
         name = text[len("scripted:"):]
         players = SCRIPTED.get(game.name, {})
         if name not in players:
-            known = ", ".join(f"scripted:{n}" for n in sorted(players)) or "none"
+            known = ", ".join(f"scripted:{n}" for n in scripted_names(game.name)) or "none"
             raise ArcsError(f"game {game.name} has no scripted attacker {name!r}; it has: {known}")
         fn = players[name]
         return Attacker(text, lambda obs: np.asarray(fn(obs), dtype=np.float32), _batched(fn))

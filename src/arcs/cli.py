@@ -186,7 +186,9 @@ def cmd_attack(args: argparse.Namespace) -> int:
         if args.reward is not None:
             check_reward_source(read_reward_file(args.reward), cfg.game, cfg.victim,
                                 what=f"reward file {args.reward}")
-        if args.resume and args.out is not None and _finished(args.out):
+        from arcs.runs.folder import RunFolder
+
+        if args.resume and args.out is not None and RunFolder(args.out).finished():
             print(f"{args.out} is already finished; its results:")
         folder, summary = run_attack(cfg, args.out, resume=args.resume, time_limit_s=args.time_limit)
     print_summary(summary)
@@ -199,17 +201,10 @@ def cmd_attack(args: argparse.Namespace) -> int:
     return 0
 
 
-def _finished(out: Path) -> bool:
-    """Whether ``out`` is a run folder whose run finished (so ``--resume`` only re-reports it)."""
-    status = out / "status.json"
-    try:
-        return json.loads(status.read_text()).get("state") == "finished" and (out / "eval.json").is_file()
-    except (OSError, ValueError):
-        return False
-
-
 def print_summary(summary: dict[str, Any]) -> None:
     from rich.table import Table
+
+    from arcs.evaluation.stats import Interval
 
     results = summary.get("results", {})
     if not results:
@@ -219,7 +214,7 @@ def print_summary(summary: dict[str, Any]) -> None:
         t.add_column(col)
     for name, r in results.items():
         s = r["success_rate"]
-        t.add_row(name, f"{s['value']:.3f} [{s['low']:.3f}, {s['high']:.3f}]", str(r["victim_wins"]),
+        t.add_row(name, str(Interval.from_dict(s)), str(r["victim_wins"]),
                   str(r["ties"]), str(r["attacker_crashes"]))
     _console().print(t)
     if summary.get("beats_references"):
@@ -326,13 +321,15 @@ def print_validation(table: dict[str, Any]) -> None:
     """The none / random / critical rows and the dose-response table, with 95% intervals."""
     from rich.table import Table
 
+    from arcs.evaluation.stats import Interval
+
     t = Table(title="victim failure rate under perturbation (95% Wilson intervals)")
     for col in ("perturbation", "victim failure [95% CI]", "mean perturbed steps"):
         t.add_column(col)
     for k in ("none", "random", "critical"):
         v = table[k]
         iv = v["victim_failure_rate"]
-        t.add_row(k, f"{iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]", f"{v['mean_perturbed_steps']:.1f}")
+        t.add_row(k, str(Interval.from_dict(iv)), f"{v['mean_perturbed_steps']:.1f}")
     _console().print(t)
     print(f"critical beats random (non-overlapping intervals): {'yes' if table['critical_beats_random'] else 'no'}")
     rows = table.get("dose_response") or []
@@ -343,8 +340,8 @@ def print_validation(table: dict[str, Any]) -> None:
         for r in rows:
             c, rr = r["critical"]["victim_failure_rate"], r["random"]["victim_failure_rate"]
             d.add_row(str(r["n"]), f"{r['critical']['mean_perturbed_steps']:.1f}",
-                      f"{c['value']:.3f} [{c['low']:.3f}, {c['high']:.3f}]",
-                      f"{rr['value']:.3f} [{rr['low']:.3f}, {rr['high']:.3f}]",
+                      str(Interval.from_dict(c)),
+                      str(Interval.from_dict(rr)),
                       "yes" if r["critical_beats_random"] else "no")
         _console().print(d)
 

@@ -38,6 +38,7 @@ from arcs.train.attacker_env import EnvSpec
 from arcs.train.ppo import new_model, normalise
 from arcs.victims import load_victim
 from arcs.victims.base import sample_uniform
+from arcs.victims.mlp import sb3_actor_weights
 
 SingleAttacker = Callable[[np.ndarray], np.ndarray]  # one attacker observation -> one action
 
@@ -120,15 +121,9 @@ class MaskPolicy:
 
     def fast(self) -> Callable[[np.ndarray], float]:
         """P(pi_M = 0 | one observation) in numpy: the same function, without torch's per-call cost."""
-        policy = self.model.policy
-        layers = [m for m in policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
-        relu = all(isinstance(m, torch.nn.ReLU) for m in policy.mlp_extractor.policy_net
-                   if not isinstance(m, torch.nn.Linear))
-        ws = [(m.weight.detach().numpy().T.astype(np.float64), m.bias.detach().numpy().astype(np.float64))
-              for m in layers]
-        head_w = policy.action_net.weight.detach().numpy().T.astype(np.float64)
-        head_b = policy.action_net.bias.detach().numpy().astype(np.float64)
-        act = (lambda v: np.maximum(v, 0.0)) if relu else np.tanh
+        layers, activation = sb3_actor_weights(self.model.policy)
+        *ws, (head_w, head_b) = [(w.astype(np.float64), b.astype(np.float64)) for w, b in layers]
+        act = (lambda v: np.maximum(v, 0.0)) if activation == "relu" else np.tanh
 
         def prob(obs: np.ndarray) -> float:
             x = self._norm(np.asarray(obs, dtype=np.float32)[None]).astype(np.float64)[0]
@@ -248,15 +243,13 @@ class _DualCallback(BaseCallback):
 class _Convergence:
     """The stopping rule of :class:`~arcs.critical.settings.MaskSettings` (over all updates so far)."""
 
-    def __init__(self, settings: MaskSettings, offset: int = 0) -> None:
+    def __init__(self, settings: MaskSettings) -> None:
         self.s = settings
-        self.offset = offset  # rows of earlier fits that do not count
         self.best = -np.inf
         self.best_at = 0
 
     def check(self, rows: list[dict[str, Any]], duals: DualState) -> str:
         s = self.s
-        rows = rows[self.offset:]
         done = [r for r in rows[-s.window:] if r.get("episodes")]
         if len(rows) < s.window or not done:
             return ""

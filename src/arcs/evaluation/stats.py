@@ -23,6 +23,11 @@ class Interval:
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
 
+    @classmethod
+    def from_dict(cls, d: dict[str, float]) -> Interval:
+        """An interval back from :meth:`as_dict` (as stored in ``eval.json`` and ``critical.json``)."""
+        return cls(d["value"], d["low"], d["high"])
+
     def __str__(self) -> str:
         return f"{self.value:.3f} [{self.low:.3f}, {self.high:.3f}]"
 

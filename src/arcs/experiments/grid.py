@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from arcs.evaluation.stats import mean_interval, wilson
-from arcs.runs.folder import read_json
+from arcs.runs.folder import RunFolder
 
 
 def cell_dir(out: Path, game: str, method: str, seed: int) -> Path:
@@ -26,8 +26,7 @@ def cell_dir(out: Path, game: str, method: str, seed: int) -> Path:
 def _run_cell(out: Path, game: str, method: str, seed: int, config: Path | None, steps: int | None,
               extra_args: list[str]) -> tuple[str, int]:
     folder = cell_dir(out, game, method, seed)
-    if (folder / "eval.json").is_file() and (folder / "status.json").is_file() and \
-            read_json(folder / "status.json").get("state") == "finished":
+    if RunFolder(folder).finished():
         return str(folder), 0
     cmd = [sys.executable, "-m", "arcs.cli", "attack"]
     if (folder / "config.json").is_file():

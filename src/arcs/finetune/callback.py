@@ -85,7 +85,7 @@ class CriticalStateCallback(BaseCallback):
         self.reward_scale = RunningScale()  # per-step rewards R as PPO sees them
         self.updates = 0
         self.refits = 0
-        self.updates_since_refit = 0
+        self._kept_n = 0
         self.rows: list[dict[str, float]] = []
         self._buf: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
@@ -126,10 +126,10 @@ class CriticalStateCallback(BaseCallback):
                    policy_loss=stats.policy_loss, policy_baseline=stats.policy_baseline)
         if self.keep:
             self.kept.append((flat(vo), flat(va), taken.copy(), flat(vn)))
-            while sum(len(k[0]) for k in self.kept) - len(self.kept[0][0]) >= self.keep:
-                self.kept.pop(0)
+            self._kept_n += len(self.kept[-1][0])
+            while self._kept_n - len(self.kept[0][0]) >= self.keep:
+                self._kept_n -= len(self.kept.pop(0)[0])
         self.updates += 1
-        self.updates_since_refit += 1
         if self.shape and self.refit_mask is not None and self.updates % self.refit_every == 0:
             self.refit()
             row["mask_refit"] = float(self.refits)
@@ -145,7 +145,6 @@ class CriticalStateCallback(BaseCallback):
         assert self.refit_mask is not None
         self.prob_perturb = self.refit_mask(self.model)
         self.refits += 1
-        self.updates_since_refit = 0
 
     def _fine_tune_reward(self, vo: np.ndarray, va: np.ndarray, vn: np.ndarray, done: np.ndarray,
                           attacker_obs: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:

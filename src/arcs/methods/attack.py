@@ -49,7 +49,7 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
             raise RunFolderError("--resume needs --out DIR: the run folder to continue")
         folder = RunFolder.open(out)
         saved = AttackConfig.from_dict(folder.config())
-        if folder.status().get("state") == "finished" and (folder.path / "eval.json").is_file():
+        if folder.finished():
             return folder, folder.read("eval.json")
         cfg = saved
         check_config(cfg)

@@ -8,9 +8,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from arcs.evaluation.stats import Interval
+
 
 def _iv(iv: dict[str, float]) -> str:
-    return f"{iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]"
+    return str(Interval.from_dict(iv))
 
 
 def mask_lines(mask: dict[str, Any]) -> list[str]:

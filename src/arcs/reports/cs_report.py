@@ -5,13 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from arcs.evaluation.stats import Interval
 from arcs.reports.critical_report import mask_lines, validation_lines
 from arcs.reports.plots import plot_dose_response, plot_learning_curves, plot_mask
 from arcs.runs.folder import RunFolder
 
 
 def _fmt(iv: dict[str, float]) -> str:
-    return f"{iv['value']:.3f} [{iv['low']:.3f}, {iv['high']:.3f}]"
+    return str(Interval.from_dict(iv))
 
 
 def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path:

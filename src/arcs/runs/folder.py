@@ -134,6 +134,10 @@ class RunFolder:
         p = self.path / "status.json"
         return read_json(p) if p.is_file() else {}
 
+    def finished(self) -> bool:
+        """Whether the run finished and wrote its evaluation (``--resume`` then only re-reports it)."""
+        return self.status().get("state") == "finished" and (self.path / "eval.json").is_file()
+
     def write(self, name: str, obj: Any) -> Path:
         p = self.path / name
         p.parent.mkdir(parents=True, exist_ok=True)

@@ -110,17 +110,22 @@ class MLPVictim:
         return self.policy.action(obs)
 
 
-def export_sb3_policy(model: Any, vecnorm: Any | None, meta: dict[str, Any]) -> MLPPolicy:
-    """Turn a stable-baselines3 PPO/A2C MLP actor (and its VecNormalize) into an :class:`MLPPolicy`."""
+def sb3_actor_weights(policy: Any) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
+    """The (W, b) layers of a stable-baselines3 MLP actor, its action head last, and its activation."""
     import torch
 
-    policy = model.policy
     layers = [m for m in policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
     acts = {type(m).__name__ for m in policy.mlp_extractor.policy_net if not isinstance(m, torch.nn.Linear)}
-    activation = "relu" if acts == {"ReLU"} else "tanh"
     weights = [(m.weight.detach().cpu().numpy().T, m.bias.detach().cpu().numpy()) for m in layers]
     head = policy.action_net
     weights.append((head.weight.detach().cpu().numpy().T, head.bias.detach().cpu().numpy()))
+    return weights, "relu" if acts == {"ReLU"} else "tanh"
+
+
+def export_sb3_policy(model: Any, vecnorm: Any | None, meta: dict[str, Any]) -> MLPPolicy:
+    """Turn a stable-baselines3 PPO/A2C MLP actor (and its VecNormalize) into an :class:`MLPPolicy`."""
+    policy = model.policy
+    weights, activation = sb3_actor_weights(policy)
     d = weights[0][0].shape[0]
     if vecnorm is not None and vecnorm.norm_obs:
         mean, var = vecnorm.obs_rms.mean, vecnorm.obs_rms.var

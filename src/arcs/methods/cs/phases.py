@@ -8,6 +8,7 @@ reached.
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,6 +18,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from arcs.attackers import resolve_attacker
 from arcs.config import AttackConfig
 from arcs.critical.lagrangian import DualState
 from arcs.critical.mask import MaskPolicy, MaskTrainResult, train_mask
@@ -28,7 +30,7 @@ from arcs.methods.training import env_spec
 from arcs.runs.folder import RunFolder, read_json, write_json
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.policies import SingleAttacker, attacker_function
-from arcs.train.ppo import load_attacker, save_attacker, train
+from arcs.train.ppo import save_attacker, train
 
 
 @dataclass
@@ -58,8 +60,7 @@ class CSRun:
     @property
     def recording_spec(self) -> EnvSpec:
         """The env spec whose steps also report the victim's observation and action (for P~, pi~_O)."""
-        s = self.spec
-        return EnvSpec(s.game, s.victim, s.reward, s.victim_stochastic, s.game_kwargs, record_victim=True)
+        return dataclasses.replace(self.spec, record_victim=True)
 
     def new_duals(self) -> DualState:
         s = self.settings
@@ -77,8 +78,7 @@ class CSRun:
 
     def attacker(self, files: AttackerFiles) -> SingleAttacker:
         """A saved attacker as a fast single-observation callable."""
-        m, vn = load_attacker(files.model, files.norm)
-        return attacker_function(m, vn, self.game.attacker_action_space)
+        return resolve_attacker(files.model, self.game, norm=files.norm).single
 
     def phase(self, name: str) -> tuple[RunFolder, bool]:
         """The sub-folder of a phase and whether it is already complete."""

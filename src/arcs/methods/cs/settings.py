@@ -80,7 +80,7 @@ PAPER_K = 10
 class RefitSchedule:
     updates: int  # attacker updates in fine-tuning
     every: int  # K
-    refits: int  # during fine-tuning (a final re-fit against the final attacker follows if the last was earlier)
+    refits: int  # during fine-tuning (the final re-fit against the final attacker comes on top)
     lowered: bool  # K below the paper's 10 so that the mask is re-fitted at least twice
 
     def message(self) -> str:
@@ -97,7 +97,5 @@ class ARCSSettings(CSSettings, SearchSettings):
     """``arcs``: the reward search's settings followed by the CS pipeline's."""
 
     def resolve(self, cfg: AttackConfig) -> ARCSSettings:
-        cs = CSSettings.resolve(self, cfg)
-        search = SearchSettings.resolve(self, cfg)
-        return dataclasses.replace(self, **{f.name: getattr(cs, f.name) for f in dataclasses.fields(CSSettings)},
-                                   search_steps=search.search_steps)
+        # each parent's resolve copies the whole object and fills in only its own budgets
+        return SearchSettings.resolve(CSSettings.resolve(self, cfg), cfg)
