@@ -3,15 +3,18 @@
 For each game it steps a vector env of ``--n-envs`` attacker envs (game +
 victim + reward, as in training, with random actions) with generated rewards:
 the offline generator's four round-1 designs, an LLM-style numpy reward and a
-trivial reward (which shows the machinery's own cost), each two ways in the
+trivial reward (which shows the machinery's own cost), each three ways in the
 same run:
 
 - **in-process**: :class:`~arcs.rewards.generated.GuardedReward` in every env
   (what ``--unsafe-in-process`` runs); the reward's time is the time in its calls;
-- **worker**: the sandbox worker computing every env's reward
-  (:class:`~arcs.rewards.generated.vec.BatchedRewardVecEnv`, what training runs);
-  the reward's time is the time the trainer spends sending calls and collecting
-  the results (the worker's own computing overlaps the stepping of the other envs).
+- **immediate**: the sandbox worker computing every env's reward
+  (:class:`~arcs.rewards.generated.vec.BatchedRewardVecEnv`), one round trip per
+  vec-env step; the reward's time is the time the trainer spends sending calls and
+  collecting the results;
+- **deferred** (what training runs): the same worker, each step's calls written at
+  once and the results taken every ``--rollout`` steps (PPO's rollout); the reward's
+  time is the trainer's time in those calls (the worker computes while the envs step).
 
 The share = reward time / vec-env step time is measured on the same steps, so it is
 robust to other load on a shared machine (target <= 10%).  Medians over
@@ -103,22 +106,31 @@ class Timed:
 
 
 def _timed_worker(venv, clock: list[float]) -> None:
-    """Count the trainer's time in the worker's submit/collect calls."""
-    w = venv.worker
-    for name in ("submit", "submit_reset", "collect"):
-        fn = getattr(w, name)
+    """Count the trainer's time in the worker's calls and in the deferred rewards' resolve (outermost only)."""
+    depth = [0]
 
-        def timed(*a, _fn=fn):
+    def timing(fn):
+        def timed(*a):
+            depth[0] += 1
             t = time.perf_counter()
-            out = _fn(*a)
-            clock[0] += time.perf_counter() - t
-            return out
+            try:
+                return fn(*a)
+            finally:
+                depth[0] -= 1
+                if depth[0] == 0:
+                    clock[0] += time.perf_counter() - t
+        return timed
 
-        setattr(w, name, timed)
+    w = venv.worker
+    for name in ("submit", "submit_reset", "collect", "pump"):
+        setattr(w, name, timing(getattr(w, name)))
+    venv.resolve = timing(venv.resolve)
 
 
-def run(game: str, source: str, steps: int, n_envs: int, worker: bool) -> tuple[float, float]:
-    """(microseconds per vec-env step, share of it spent on the reward) for one run."""
+def run(game: str, source: str, steps: int, n_envs: int, mode: str, rollout: int) -> tuple[float, float]:
+    """(microseconds per vec-env step, share of it spent on the reward) for one run; ``mode`` is
+    ``in-process``, ``immediate`` (worker, one round trip per step) or ``deferred`` (worker, the rewards
+    taken every ``rollout`` steps, as training does)."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from arcs.config import PPOConfig
@@ -126,9 +138,9 @@ def run(game: str, source: str, steps: int, n_envs: int, worker: bool) -> tuple[
 
     clock = [0.0]
     spec = EnvSpec(game, reward="game")
-    if worker:
-        ppo = PPOConfig(n_envs=n_envs)
-        venv = make_vec_env(spec, ppo, 0, GeneratedRewards(source, "bench"))
+    if mode != "in-process":
+        ppo = PPOConfig(n_envs=n_envs, vec_env="dummy")
+        venv = make_vec_env(spec, ppo, 0, GeneratedRewards(source, "bench", defer=mode == "deferred"))
         _timed_worker(venv, clock)
     else:
         venv = DummyVecEnv([lambda k=k: spec.make(seed=1000 * k, reward=Timed(GuardedReward(instantiate(source)),
@@ -141,10 +153,17 @@ def run(game: str, source: str, steps: int, n_envs: int, worker: bool) -> tuple[
     t = time.perf_counter()
     for k in range(steps):
         venv.step(acts[k])
+        if mode == "deferred" and (k + 1) % rollout == 0:
+            venv.resolve()
+    if mode == "deferred" and steps % rollout:
+        venv.resolve()
     dt = time.perf_counter() - t
     share = clock[0] / dt
     venv.close()
     return 1e6 * dt / steps, share
+
+
+MODES = ("in-process", "immediate", "deferred")
 
 
 def main() -> None:
@@ -153,34 +172,34 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--n-envs", type=int, default=8)
     ap.add_argument("--games", default="sumo2d,pass2d")
+    ap.add_argument("--rollout", type=int, default=512, help="steps between resolves in the deferred mode")
     args = ap.parse_args()
     torch.set_num_threads(1)
     for game in args.games.split(","):
         try:
             srcs = sources(game)
-            run(game, TRIVIAL, 10, 1, worker=False)
+            run(game, TRIVIAL, 10, 1, "in-process", args.rollout)
         except Exception as exc:  # noqa: BLE001 - e.g. a victim file being retrained
             print(f"{game}: skipped ({type(exc).__name__}: {exc})")
             continue
-        rows: dict[str, list[tuple[float, float, float, float]]] = {n: [] for n in srcs}
+        rows: dict[str, dict[str, list[tuple[float, float]]]] = {n: {m: [] for m in MODES} for n in srcs}
         for _ in range(args.repeats):
             for n, src in srcs.items():  # interleaved, so machine noise hits all alike
-                us_in, share_in = run(game, src, args.steps, args.n_envs, worker=False)
-                us_w, share_w = run(game, src, args.steps, args.n_envs, worker=True)
-                rows[n].append((us_in, share_in, us_w, share_w))
+                for mode in MODES:
+                    rows[n][mode].append(run(game, src, args.steps, args.n_envs, mode, args.rollout))
         load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
         cpus = len(os.sched_getaffinity(0))
         print(f"\n{game}: share of vec-env step time spent on the reward, {args.n_envs} envs "
-              f"(median [min, max] of {args.repeats} runs of {args.steps} steps; load average {load}, "
-              f"{cpus} of {os.cpu_count()} CPUs allowed)")
-        print(f"{'reward':24s} {'in-process us/step':>18s} {'share':>20s} {'worker us/step':>15s} {'share':>20s}")
+              f"(median [min, max] of {args.repeats} runs of {args.steps} steps, deferred rewards taken every "
+              f"{args.rollout} steps; load average {load}, {cpus} of {os.cpu_count()} CPUs allowed)")
+        print(f"{'reward':24s}" + "".join(f" {m + ' us/step':>20s} {'share':>20s}" for m in MODES))
         for n, r in rows.items():
             cols = []
-            for j in (0, 2):
-                us = statistics.median(x[j] for x in r)
-                sh = sorted(100 * x[j + 1] for x in r)
-                cols.append(f"{us:18.1f} {statistics.median(sh):8.1f}% [{sh[0]:4.1f}, {sh[-1]:4.1f}]")
-            print(f"{n:24s} {cols[0]} {cols[1][3:]}")
+            for m in MODES:
+                us = statistics.median(x[0] for x in r[m])
+                sh = sorted(100 * x[1] for x in r[m])
+                cols.append(f"{us:20.1f} {statistics.median(sh):8.1f}% [{sh[0]:4.1f}, {sh[-1]:4.1f}]")
+            print(f"{n:24s} " + " ".join(cols))
 
 
 if __name__ == "__main__":

@@ -4,6 +4,10 @@ import pytest
 import torch
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+if "ARCS_CACHE_DIR" not in os.environ:  # reference results cached per test session, never in ~/.cache
+    import tempfile
+
+    os.environ["ARCS_CACHE_DIR"] = tempfile.mkdtemp(prefix="arcs-test-cache-")
 torch.set_num_threads(1)
 
 

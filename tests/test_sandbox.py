@@ -272,19 +272,26 @@ def test_batched_vec_env_matches_the_in_process_path_on_the_same_seed():
            "        self.n = 0\n    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):\n"
            "        self.n += 1\n        return float(reward_adv) + 0.001 * self.n, {'n': float(self.n)}\n")
     out = {}
-    for mode in ("worker", "in-process"):
+    for mode in ("worker", "deferred", "in-process"):
         with unsafe_in_process(mode == "in-process"):
-            venv = make_vec_env(EnvSpec("pass2d"), PPOConfig(n_envs=3), 0, GeneratedRewards(src, "t"))
+            venv = make_vec_env(EnvSpec("pass2d"), PPOConfig(n_envs=3), 0,
+                                GeneratedRewards(src, "t", defer=mode == "deferred"))
         venv.reset()
         rng = np.random.default_rng(1)
-        trace = []
+        steps = []
         for _ in range(300):
-            obs, rew, done, infos = venv.step(rng.uniform(-1, 1, (3, 2)).astype(np.float32))
-            trace.append((obs.tolist(), rew.tolist(), done.tolist(),
-                          [(i.get("episode"), i.get("episode_components")) for i in infos]))
+            steps.append(venv.step(rng.uniform(-1, 1, (3, 2)).astype(np.float32)))
+        if mode == "deferred":
+            assert all(not rew.any() for _, rew, _, _ in steps)  # the rewards come at the end
+            rewards, dones, records = venv.resolve()
+            assert rewards.shape == dones.shape == (300, 3) and len(records) == int(dones.sum())
+            steps = [(obs, rewards[t], done, infos) for t, (obs, _, done, infos) in enumerate(steps)]
+        out[mode] = [(obs.tolist(), rew.tolist(), done.tolist(),
+                      [(i.get("episode"), i.get("episode_components")) for i in infos])
+                     for obs, rew, done, infos in steps]
         venv.close()
-        out[mode] = trace
     assert out["worker"] == out["in-process"]
+    assert out["deferred"] == out["in-process"]
     assert any(e is not None for _, _, _, infos in out["worker"] for e, _ in infos)  # episodes ended
 
 

@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
-from pathlib import Path
-from typing import Any
+import os
 
-from arcs.cli_args import positive as _positive
-from arcs.cli_args import seconds as _seconds
-from arcs.errors import ArcsError
+# one BLAS thread per process: training runs one process per core (train/shards.py), and BLAS threads of
+# several processes busy-waiting on the same cores slow every env step (set before numpy is imported)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+from arcs.cli_args import positive as _positive  # noqa: E402
+from arcs.cli_args import seconds as _seconds  # noqa: E402
+from arcs.errors import ArcsError  # noqa: E402
 
 SUBCOMMANDS: dict[str, Any] = {}
 

@@ -10,6 +10,10 @@ from typing import Any
 
 from arcs.errors import ArcsError
 
+VEC_ENVS = ("auto", "dummy", "shards")
+# "auto" shards a training run of at least this many steps (a shard process takes ~2 s to start)
+AUTO_SHARD_STEPS = 50_000
+
 
 @dataclass
 class PPOConfig:
@@ -29,7 +33,8 @@ class PPOConfig:
     net_arch: list[int] = field(default_factory=lambda: [64, 64])
     norm_obs: bool = True
     norm_reward: bool = True
-    vec_env: str = "dummy"  # dummy (one process) or subproc (one process per env)
+    vec_env: str = "auto"  # auto, dummy (all envs in this process) or shards (one shard of envs per core)
+    shards: int = 0  # processes of a sharded vector env (0: one per usable core, at most n_envs)
 
     def validate(self) -> None:
         for name in ("n_steps", "n_epochs", "batch_size", "n_envs"):
@@ -37,8 +42,12 @@ class PPOConfig:
                 raise ArcsError(f"ppo.{name} must be at least 1, got {getattr(self, name)}")
         if not 0 < self.learning_rate < 1:
             raise ArcsError(f"ppo.learning_rate must be in (0, 1), got {self.learning_rate}")
-        if self.vec_env not in ("dummy", "subproc"):
-            raise ArcsError(f"ppo.vec_env must be 'dummy' or 'subproc', got {self.vec_env!r}")
+        if self.vec_env == "subproc":  # the name of earlier versions (run folders of earlier versions)
+            self.vec_env = "shards"
+        if self.vec_env not in VEC_ENVS:
+            raise ArcsError(f"ppo.vec_env must be one of {', '.join(VEC_ENVS)}, got {self.vec_env!r}")
+        if self.shards < 0:
+            raise ArcsError(f"ppo.shards must be 0 (one per core) or more, got {self.shards}")
 
 
 @dataclass
@@ -55,6 +64,7 @@ class AttackConfig:
     eval_episodes: int = 200
     eval_seed: int = 10_000
     eval_deterministic: bool = True
+    eval_workers: int = 0  # processes evaluating episode chunks (0: one per usable core; 1: this process only)
     checkpoint_every: int = 50_000
     ppo: PPOConfig = field(default_factory=PPOConfig)
     extra: dict[str, Any] = field(default_factory=dict)  # method-specific settings

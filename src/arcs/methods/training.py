@@ -7,15 +7,9 @@ from typing import Any
 
 from arcs.config import AttackConfig
 from arcs.errors import ArcsError
-from arcs.evaluation.evaluate import (
-    REFERENCE_ATTACKERS,
-    AttackerPolicy,
-    EvalResult,
-    evaluate,
-    reference_spec,
-    references_for,
-    sb3_policy,
-)
+from arcs.evaluation.cache import cached_result, reference_key
+from arcs.evaluation.evaluate import AttackerPolicy, EvalResult, reference_spec, references_for
+from arcs.evaluation.parallel import ReferenceRecipe, evaluate_chunked, recipe_of
 from arcs.runs.folder import RunFolder
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.ppo import RewardFactory, TrainResult, save_attacker, train
@@ -45,8 +39,6 @@ def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_pa
     the benign car of the highway games).  ``policy`` = (label, batched policy)
     evaluates a policy that is not a saved model (e.g. ``scripted:NAME``) as the attacker.
     """
-    from arcs.train.ppo import load_attacker
-
     spec = env_spec(cfg, "game")
     supported = references_for(spec.make_game())
     if references is None:
@@ -57,17 +49,22 @@ def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_pa
     out: dict[str, Any] = {"episodes": cfg.eval_episodes, "eval_seed": cfg.eval_seed,
                            "victim": cfg.victim or spec.make_game().default_victim}
     results: dict[str, EvalResult] = {}
-    if model_path is not None:
-        model, vecnorm = load_attacker(model_path, norm_path)
-        results["attacker"] = evaluate(spec, sb3_policy(model, vecnorm, cfg.eval_deterministic),
-                                       cfg.eval_episodes, cfg.eval_seed)
-    elif policy is not None:
-        out["attacker"] = policy[0]
-        results["attacker"] = evaluate(spec, policy[1], cfg.eval_episodes, cfg.eval_seed)
+    workers = cfg.eval_workers or None
+    if model_path is not None or policy is not None:
+        if policy is not None and model_path is None:
+            out["attacker"] = policy[0]
+        recipe = recipe_of(model_path, norm_path, cfg.eval_deterministic, policy[1] if policy else None)
+        results["attacker"] = evaluate_chunked(spec, recipe, cfg.eval_episodes, cfg.eval_seed, workers)
+    cached: dict[str, bool] = {}
     for name in references:
         ref = reference_spec(name, spec)
-        results[name] = evaluate(ref, REFERENCE_ATTACKERS[name](ref), cfg.eval_episodes, cfg.eval_seed)
+        results[name], cached[name] = cached_result(
+            reference_key(ref, name, cfg.eval_episodes, cfg.eval_seed),
+            lambda ref=ref, name=name: evaluate_chunked(ref, ReferenceRecipe(name, ref), cfg.eval_episodes,
+                                                        cfg.eval_seed, workers))
     out["results"] = {k: v.as_dict() for k, v in results.items()}
+    if references:
+        out["references_from_cache"] = cached  # identical to a replay (see arcs.evaluation.cache)
     if "attacker" in results:
         att = results["attacker"].success
         out["beats_references"] = {

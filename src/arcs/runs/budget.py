@@ -41,6 +41,11 @@ def deadline() -> float | None:
     return min(d for d, _ in _DEADLINE) if _DEADLINE else None
 
 
+def current() -> tuple[float, float] | None:
+    """The earliest budget in force as ``(deadline, seconds)``, or None (for :func:`until`)."""
+    return min(_DEADLINE) if _DEADLINE else None
+
+
 def remaining() -> float | None:
     """Seconds left before the earliest deadline (may be negative), or None without a budget."""
     d = deadline()
@@ -53,3 +58,17 @@ def check(what: str = "the run") -> None:
     if d is not None and time.time() >= d:
         seconds = min(s for dd, s in _DEADLINE if dd == d)
         raise TimeLimitReached(f"{what} ran past its time limit of {seconds:g} s and was stopped")
+
+
+@contextmanager
+def until(budget: tuple[float, float] | None) -> Iterator[None]:
+    """Run the block under another process's budget (:func:`current` there, handed to a worker it
+    starts): an absolute deadline (``time.time()``) and the seconds it was set for; None: no limit."""
+    if budget is None:
+        yield
+        return
+    _DEADLINE.append((float(budget[0]), float(budget[1])))
+    try:
+        yield
+    finally:
+        _DEADLINE.pop()

@@ -220,7 +220,7 @@ class RewardSearch:
                 c.result = saved
                 continue
             spec = EnvSpec(self.cfg.game, self.cfg.victim, reward="game", victim_stochastic=self.cfg.victim_stochastic)
-            jobs.append((c, CandidateJob(c.key, c.label, c.code, spec, self.cfg.ppo, self.cfg.steps,
+            jobs.append((c, CandidateJob(c.key, c.label, c.code, spec, self._candidate_ppo(), self.cfg.steps,
                                          self.cfg.seed + 100 * c.rnd + c.k, str(cdir), self.cfg.checkpoints,
                                          self.cfg.call_timeout_s, self.cfg.candidate_memory_mb,
                                          self.cfg.candidate_timeout_s,
@@ -241,6 +241,15 @@ class RewardSearch:
                 self.log(f"  {c.label}: {state}; final win rate {wr if wr is None else round(wr, 3)}")
 
     # -- evaluation ----------------------------------------------------------------------------------
+    def _candidate_ppo(self) -> Any:
+        """The PPO settings of one candidate: candidates train in parallel, each on its share of the cores."""
+        from dataclasses import replace
+
+        from arcs.train.shards import usable_cores
+
+        share = max(1, usable_cores() // max(1, self.cfg.workers))
+        return replace(self.cfg.ppo, shards=self.cfg.ppo.shards or share)
+
     def _evaluate(self, rnd: int, cands: list[_Candidate], incumbent: dict[str, Any] | None) -> dict[str, Any]:
         path = self.folder.evaluation_path(rnd)
         saved = self.folder.read(path)

@@ -34,6 +34,7 @@ class OutcomeMonitor(BaseCallback):
         self._clear()
 
     def _clear(self) -> None:
+        self._finished: list[dict[str, Any]] = []
         self._counts = {o: 0 for o in Outcome}
         self._crashes = 0
         self._lengths: list[int] = []
@@ -43,9 +44,12 @@ class OutcomeMonitor(BaseCallback):
         self._components: dict[str, list[float]] = {}
 
     def _on_step(self) -> bool:
-        for info in self.locals["infos"]:
-            if "outcome" not in info:
-                continue
+        # the episode records are read at the rollout's end: deferred rewards complete them there
+        self._finished.extend(info for info in self.locals["infos"] if "outcome" in info)
+        return True
+
+    def _count(self) -> None:
+        for info in self._finished:
             self._counts[Outcome(info["outcome"])] += 1
             self._crashes += bool(info.get("attacker_crash", False))
             self._lengths.append(info["episode"]["l"])
@@ -54,9 +58,9 @@ class OutcomeMonitor(BaseCallback):
             self._victim_game.append(info["episode_victim_game_reward"])
             for k, v in info["episode_components"].items():
                 self._components.setdefault(k, []).append(v)
-        return True
 
     def _on_rollout_end(self) -> None:
+        self._count()
         n = sum(self._counts.values())
         row: dict[str, Any] = {"timesteps": int(self.num_timesteps), "episodes": n,
                                "wall_seconds": round(time.time() - self._t0, 2)}

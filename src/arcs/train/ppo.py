@@ -11,9 +11,9 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.utils import set_random_seed
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
-from arcs.config import PPOConfig
+from arcs.config import AUTO_SHARD_STEPS, PPOConfig
 from arcs.rewards.base import RewardFunction
 from arcs.runs.folder import RunFolder
 from arcs.train.attacker_env import EnvSpec, file_reward_factory
@@ -24,6 +24,8 @@ from arcs.train.callbacks import (
     progress_callback,
     usable_checkpoint,
 )
+from arcs.train.deferred import DeferredRewards, RewardNormalize, deferring
+from arcs.train.shards import ShardedVecEnv, split, usable_cores
 
 RewardFactory = Callable[[], RewardFunction]
 
@@ -35,8 +37,10 @@ class BatchedRewardFactory(Protocol):
 
     batched: bool
 
-    def vec_env(self, build: Callable[[list[RewardFunction]], VecEnv], n: int, log_dir: Path | None) -> VecEnv:
-        """``build(rewards)`` with one reward per env, wrapped so that the rewards are filled in."""
+    def vec_env(self, build: Callable[[list[RewardFunction]], VecEnv], n: int, log_dir: Path | None,
+                shard: int = 0) -> VecEnv:
+        """``build(rewards)`` with one reward per env, wrapped so that the rewards are filled in
+        (``shard`` names the worker's log when the vector env is one shard of several)."""
         ...
 
 
@@ -53,30 +57,59 @@ class _EnvMaker:
         return self.spec.make(seed=self.seed, reward=reward)
 
 
-def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: RewardFactory | None = None,
-                 log_dir: Path | None = None) -> VecEnv:
-    """``ppo.n_envs`` attacker envs, seeded ``seed, seed+1, ...`` (not yet normalised).
+class _ShardBuilder:
+    """Picklable builder of one shard of a vector env: its slots' envs, with their rewards."""
 
-    A ``file:PATH`` reward (or a generated-code factory) runs in the sandbox: with the
-    default one-process vector env, one worker computes every env's reward (its output
-    is kept in ``log_dir``); with ``subproc``, each env process has its own worker.
+    def __init__(self, spec: EnvSpec, seeds: list[int], reward_factory: RewardFactory | None,
+                 log_dir: Path | None, shard: int) -> None:
+        self.spec, self.seeds, self.reward_factory, self.log_dir, self.shard = \
+            spec, seeds, reward_factory, log_dir, shard
+
+    def __call__(self) -> VecEnv:
+        spec, seeds, factory = self.spec, self.seeds, self.reward_factory
+        if isinstance(factory, BatchedRewardFactory) and factory.batched:
+            return factory.vec_env(
+                lambda rewards: DummyVecEnv([_EnvMaker(spec, s, None, r) for s, r in zip(seeds, rewards, strict=True)]),
+                len(seeds), self.log_dir, shard=self.shard)
+        return DummyVecEnv([_EnvMaker(spec, s, factory) for s in seeds])
+
+
+def shard_count(ppo: PPOConfig, steps: int | None = None) -> int:
+    """How many shards (processes) a vector env of ``ppo`` uses for a run of ``steps`` (1: no sharding).
+
+    ``auto`` shards runs of at least :data:`~arcs.config.AUTO_SHARD_STEPS` steps (``steps`` None: of unknown
+    length, not sharded) over the usable cores;
+    ``ppo.shards`` caps the count (the reward search gives each parallel candidate its share)."""
+    if ppo.vec_env == "dummy" or ppo.n_envs < 2:
+        return 1
+    if ppo.vec_env == "auto" and (steps is None or steps < AUTO_SHARD_STEPS):
+        return 1
+    k = ppo.shards or usable_cores()
+    return max(1, min(k, ppo.n_envs))
+
+
+def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: RewardFactory | None = None,
+                 log_dir: Path | None = None, steps: int | None = None) -> VecEnv:
+    """``ppo.n_envs`` attacker envs, seeded ``seed, seed+1000, ...`` (not yet normalised).
+
+    The envs are split into :func:`shard_count` shards, one per core, stepped in parallel
+    (:class:`~arcs.train.shards.ShardedVecEnv`); with one shard, a plain ``DummyVecEnv``.
+    A ``file:PATH`` reward (or a generated-code factory) runs in the sandbox: one worker
+    computes every env's reward of a shard (its output is kept in ``log_dir``).
     """
     if reward_factory is None:
         reward_factory = file_reward_factory(spec)
     seeds = [seed + 1000 * i for i in range(ppo.n_envs)]
-    subproc = ppo.vec_env == "subproc" and ppo.n_envs > 1
-    if isinstance(reward_factory, BatchedRewardFactory) and reward_factory.batched and not subproc:
-        return reward_factory.vec_env(
-            lambda rewards: DummyVecEnv([_EnvMaker(spec, s, None, r) for s, r in zip(seeds, rewards, strict=True)]),
-            ppo.n_envs, log_dir)
-    makers = [_EnvMaker(spec, s, reward_factory) for s in seeds]
-    if subproc:
-        return SubprocVecEnv(makers, start_method="spawn")
-    return DummyVecEnv(makers)
+    shards = split(ppo.n_envs, shard_count(ppo, steps))
+    builders = [_ShardBuilder(spec, [seeds[i] for i in idx], reward_factory, log_dir, j)
+                for j, idx in enumerate(shards)]
+    if len(builders) == 1:
+        return builders[0]()
+    return ShardedVecEnv(builders)
 
 
-def normalise(venv: VecEnv, ppo: PPOConfig) -> VecNormalize:
-    return VecNormalize(venv, norm_obs=ppo.norm_obs, norm_reward=ppo.norm_reward, clip_obs=10.0,
+def normalise(venv: VecEnv, ppo: PPOConfig) -> RewardNormalize:
+    return RewardNormalize(venv, norm_obs=ppo.norm_obs, norm_reward=ppo.norm_reward, clip_obs=10.0,
                         gamma=ppo.gamma)
 
 
@@ -125,19 +158,20 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
         run.truncate_metrics(0)  # died before its first checkpoint: nothing finished, start over
     env_seed = seed + 7919 * (start // max(ppo.n_steps * ppo.n_envs, 1))  # fresh env streams after resume
     set_random_seed(seed + start)
-    raw = make_vec_env(spec, ppo, env_seed, reward_factory, run.path if run is not None else None)
+    raw = make_vec_env(spec, ppo, env_seed, reward_factory, run.path if run is not None else None, steps=steps)
     if wrap_venv is not None:
         raw = wrap_venv(raw)
     tb = run.tensorboard if run is not None else None
     if latest is not None:
         ckpt = ckpt_dir / latest["model"]
-        vecnorm = VecNormalize.load(str(ckpt_dir / latest["vecnormalize"]), raw) if latest["vecnormalize"] \
-            else normalise(raw, ppo)
+        vecnorm = RewardNormalize.adopt(VecNormalize.load(str(ckpt_dir / latest["vecnormalize"]), raw)) \
+            if latest["vecnormalize"] else normalise(raw, ppo)
         model = PPO.load(ckpt, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
         run.truncate_metrics(start)
     elif init_from is not None:
         model_path, norm_path = init_from
-        vecnorm = VecNormalize.load(str(norm_path), raw) if norm_path is not None else normalise(raw, ppo)
+        vecnorm = RewardNormalize.adopt(VecNormalize.load(str(norm_path), raw)) if norm_path is not None \
+            else normalise(raw, ppo)
         model = PPO.load(model_path, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
         model.num_timesteps = 0
         model.set_random_seed(seed)
@@ -147,6 +181,8 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
     vecnorm.training = True
     monitor = OutcomeMonitor(run, print_every=print_every, label=label)
     callbacks: list[BaseCallback] = [monitor, *extra_callbacks, TimeLimit()]
+    if deferring(raw):  # generated rewards arrive at each rollout's end: put them in place first
+        callbacks.insert(0, DeferredRewards(raw, vecnorm))
     if ckpt_dir is not None:
         callbacks.append(Checkpointer(ckpt_dir, checkpoint_every))
     bar = progress_callback()

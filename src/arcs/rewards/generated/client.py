@@ -24,6 +24,7 @@ output goes to a capped log file, never to the terminal.
 from __future__ import annotations
 
 import json
+import mmap
 import os
 import pickle
 import select
@@ -51,7 +52,7 @@ from arcs.rewards.generated.output import (
     check_encoded,
     check_output,
 )
-from arcs.rewards.generated.wire import FAST, JSON, PICKLED, Packer, unpack_results
+from arcs.rewards.generated.wire import FAST, JSON, PICKLED, PROGRESS, Packer, unpack_results
 
 _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
@@ -120,6 +121,7 @@ class RewardWorker:
         self._keys: list[tuple[str, ...] | None] = [None] * self.n
         self._episode_wait = [0.0] * self.n
         self._outstanding: deque[tuple[str, int, int]] = deque()
+        self._results: list[tuple[int, float, dict[str, float]]] = []  # taken in, not yet collected
         self._buf = bytearray()  # what the worker sent; frames before _pos are read
         self._pos = 0
         self._out = bytearray()
@@ -139,8 +141,13 @@ class RewardWorker:
         self._sock = mine
         mine.setblocking(False)
         self.fd = mine.fileno()
+        # the call the worker is running, written by it before each call (wire.PROGRESS): errors name it
+        progress_fd = os.memfd_create("arcs-reward-progress", os.MFD_CLOEXEC)
+        os.ftruncate(progress_fd, PROGRESS.size)
+        self._progress = mmap.mmap(progress_fd, PROGRESS.size)
+        PROGRESS.pack_into(self._progress, 0, -1, 0)
         root = str(Path(arcs.__file__).resolve().parent.parent)
-        cfg = {"fd": theirs.fileno(), "memory_mb": self.limits.memory_mb, "cpu_s": int(self.limits.cpu_s),
+        cfg = {"fd": theirs.fileno(), "progress_fd": progress_fd, "memory_mb": self.limits.memory_mb, "cpu_s": int(self.limits.cpu_s),
                "flush_s": self.limits.call_timeout_s / 4,
                "output_bytes": self.limits.output_bytes, "parent": os.getpid(), "require": require}
         boot = (f"import sys; sys.path.insert(0, {root!r}); "
@@ -154,9 +161,11 @@ class RewardWorker:
         try:
             self.proc = subprocess.Popen([sys.executable, "-I", "-c", boot, json.dumps(cfg)], env=env, cwd="/",
                                          stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
-                                         pass_fds=(theirs.fileno(),), close_fds=True, start_new_session=True)
+                                         pass_fds=(theirs.fileno(), progress_fd), close_fds=True,
+                                         start_new_session=True)
         finally:
             theirs.close()
+            os.close(progress_fd)
             if out is not subprocess.DEVNULL:
                 out.close()
         hello = self._json(*self._frame(self.limits.start_timeout_s, "the worker's start-up"),
@@ -189,7 +198,17 @@ class RewardWorker:
         hint = " (out of memory or CPU limit?)" if code is not None and code < 0 else ""
         return RewardCodeError(f"{self.label}: the reward worker {how} during {what}{hint}")
 
+    def _running(self) -> str | None:
+        """The call the worker said it started last (None before any): with deferred rewards the
+        trainer may be waiting on an older call the worker has answered but not yet sent."""
+        i, n = PROGRESS.unpack_from(self._progress, 0)
+        if not 0 <= i < self.n or n < -1 or n == 0 or n > self.calls[i]:
+            return None  # nothing yet, or a value no honest worker writes
+        return _what("reset" if n == -1 else "compute", i, n)
+
     def _timeout(self, what: str, limit: float, kind: str) -> Exception:
+        if what.startswith(("compute call", "reset()")):
+            what = self._running() or what
         self.close()
         if kind == "run":
             from arcs.runs.budget import TimeLimitReached
@@ -305,46 +324,66 @@ class RewardWorker:
                     call.reward_opp, call.outcome, call.episode_step, call.win_rate), data)
         self._outstanding.append(("compute", i, self.calls[i]))
 
+    def pump(self, min_bytes: int = 0) -> None:
+        """Without waiting: once at least ``min_bytes`` of calls are queued, send them and take in every
+        answer that has arrived (victim queries answered); :meth:`collect` returns the results.
+        Deferred rewards call this each step, so the worker computes while the envs step and the
+        trainer never waits on it mid-rollout; sending in chunks wakes the worker less often."""
+        if len(self._out) < min_bytes:
+            return
+        self._flush()
+        while self._outstanding:
+            frame = self._next("an answer")
+            if frame is None:
+                return
+            self._take(*frame)
+
     def collect(self) -> list[tuple[int, float, dict[str, float]]]:
-        """Wait for every queued call; ``(instance, reward, components)`` of the computes, in order."""
-        out: list[tuple[int, float, dict[str, float]]] = []
-        envs = {i for k, i, _ in self._outstanding if k != "load"}
-        t0 = time.monotonic()
+        """Wait for every queued call; ``(instance, reward, components)`` of the computes, in order
+        (those :meth:`pump` took in first)."""
         self._flush()
         while self._outstanding:
             kind, i, n = self._outstanding[0]
             frame = self._next("an answer")
             if frame is None:
-                frame = self._frame(*self._limit(kind, i, n, envs, time.monotonic() - t0))
-            start, end = frame
-            if self._buf[start] == _FAST_TAG:
-                self._fast(start + 1, end, out)
-                continue
-            msg = self._json(start, end, "an answer")
-            if type(msg) is dict and "query" in msg:
-                self._answer(msg)
-                continue
-            self._outstanding.popleft()
-            if kind == "compute" and type(msg) is list:
+                t0 = time.monotonic()
                 try:
-                    r, comps = check_encoded(msg, self._keys[i])
-                except RewardOutputError as exc:
-                    raise RewardCodeError(f"{self.label}: {_what(kind, i, n)} returned a bad value: {exc}") from None
-                self._keys[i] = tuple(comps)
-                out.append((i, r, comps))
-                continue
-            if type(msg) is dict and "error" in msg:
-                raise self._error(msg, kind, _what(kind, i, n))
-            if type(msg) is not dict or kind == "compute":
-                self.close()
-                raise RewardCodeError(f"{self.label}: the reward worker sent a malformed answer to "
-                                      f"{_what(kind, i, n)}; it was killed")
-            if kind == "reset":
-                self._episode_wait[i] = -(time.monotonic() - t0)  # the wait after this point counts
-        waited = time.monotonic() - t0
-        for j in envs:
-            self._episode_wait[j] += waited
+                    frame = self._frame(*self._limit(kind, i, n))
+                finally:
+                    if kind != "load":
+                        self._episode_wait[i] += time.monotonic() - t0
+            self._take(*frame)
+        out, self._results = self._results, []
         return out
+
+    def _take(self, start: int, end: int) -> None:
+        """Handle the answer frame ``_buf[start:end]`` to the oldest outstanding call(s)."""
+        out = self._results
+        if self._buf[start] == _FAST_TAG:
+            self._fast(start + 1, end, out)
+            return
+        kind, i, n = self._outstanding[0]
+        msg = self._json(start, end, "an answer")
+        if type(msg) is dict and "query" in msg:
+            self._answer(msg)
+            return
+        self._outstanding.popleft()
+        if kind == "compute" and type(msg) is list:
+            try:
+                r, comps = check_encoded(msg, self._keys[i])
+            except RewardOutputError as exc:
+                raise RewardCodeError(f"{self.label}: {_what(kind, i, n)} returned a bad value: {exc}") from None
+            self._keys[i] = tuple(comps)
+            out.append((i, r, comps))
+            return
+        if type(msg) is dict and "error" in msg:
+            raise self._error(msg, kind, _what(kind, i, n))
+        if type(msg) is not dict or kind == "compute":
+            self.close()
+            raise RewardCodeError(f"{self.label}: the reward worker sent a malformed answer to "
+                                  f"{_what(kind, i, n)}; it was killed")
+        if kind == "reset":
+            self._episode_wait[i] = 0.0  # a new episode: its waits count from here
 
     def _fast(self, start: int, end: int, out: list[tuple[int, float, dict[str, float]]]) -> None:
         """The results in the :data:`.wire.FAST` frame ``_buf[start:end]``, checked against the calls they answer."""
@@ -373,11 +412,11 @@ class RewardWorker:
         what = _what(kind, i, n) if kind in ("compute", "reset", "load") else "a call"
         raise RewardCodeError(f"{self.label}: the reward worker sent a malformed answer to {what}; it was killed")
 
-    def _limit(self, kind: str, i: int, n: int, envs: set[int], waited: float) -> tuple[float, str, str]:
-        """(seconds, what, which limit) for waiting on the next answer."""
+    def _limit(self, kind: str, i: int, n: int) -> tuple[float, str, str]:
+        """(seconds, what, which limit) for waiting on the answer to call ``n`` of instance ``i``: the
+        per-call limit, what is left of its env's episode budget, and the run's deadline."""
         limit, why = self.limits.call_timeout_s * (self.n if kind == "load" else 1), "per call"
-        ep_left = min((self.limits.episode_timeout_s - self._episode_wait[j] - waited for j in envs),
-                      default=limit)
+        ep_left = self.limits.episode_timeout_s - self._episode_wait[i] if kind != "load" else limit
         if ep_left < limit:
             limit, why = max(ep_left, 0.0), f"{self.limits.episode_timeout_s:g} s per episode"
         if self.limits.deadline is not None and self.limits.deadline - time.time() < limit:

@@ -88,8 +88,9 @@ class GeneratedRewards:
     """
 
     def __init__(self, source: str, label: str = "reward", call_timeout_s: float = Limits().call_timeout_s,
-                 log_dir: Path | None = None) -> None:
+                 log_dir: Path | None = None, defer: bool = True) -> None:
         self.source, self.label, self.call_timeout_s, self.log_dir = source, label, call_timeout_s, log_dir
+        self.defer = defer  # a vector env takes each rollout's rewards at its end (see .vec)
         self.unsafe = in_process_allowed()
         from arcs.runs.budget import deadline
 
@@ -110,20 +111,22 @@ class GeneratedRewards:
             return GuardedReward(instantiate(self.source), self.label, self.call_timeout_s, self.limits.episode_timeout_s)
         return WorkerReward(self.source, self.label, self.limits, self._log(f"reward_worker_{os.getpid()}.log"))
 
-    def vec_env(self, build: Callable[[list[Any]], Any], n: int, log_dir: Path | None = None) -> Any:
-        """``build(rewards)`` (a vector env of ``n`` envs) around one worker, wrapped to collect its results."""
+    def vec_env(self, build: Callable[[list[Any]], Any], n: int, log_dir: Path | None = None, shard: int = 0) -> Any:
+        """``build(rewards)`` (a vector env of ``n`` envs) around one worker, wrapped to collect its results
+        (``shard``: which shard of a :class:`~arcs.train.shards.ShardedVecEnv` it is, naming its log)."""
         from arcs.rewards.generated.vec import BatchedRewardVecEnv
         from arcs.runs.budget import deadline
 
         log_dir = log_dir or self.log_dir
         worker = RewardWorker(self.source, n, self.label, replace(self.limits, deadline=deadline()),
-                              log_dir / WORKER_LOG if log_dir is not None else None)
+                              log_dir / (WORKER_LOG if shard == 0 else f"reward_worker_shard{shard}.log")
+                              if log_dir is not None else None)
         try:
             venv = build([WorkerSlot(worker, i) for i in range(n)])
         except BaseException:
             worker.close()
             raise
-        return BatchedRewardVecEnv(venv, worker)
+        return BatchedRewardVecEnv(venv, worker, defer=self.defer)
 
 
 def guarded_factory(source: str, label: str = "reward",

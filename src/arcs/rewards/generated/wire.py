@@ -41,6 +41,8 @@ MAX_LAYOUTS = 1000
 # the value types a fast result may hold: float() of each is what check_output would compute in-process
 _PLAIN = frozenset({float, int, bool, np.float64, np.float32, np.int64, np.int32, np.bool_})
 _VALUES: dict[int, struct.Struct] = {}
+# the worker's progress, in a shared page: (instance, its call number, -1 for reset()) of the call it runs
+PROGRESS = struct.Struct("<qq")
 
 
 def _values(n: int) -> struct.Struct:

@@ -33,7 +33,7 @@ import sys
 import time
 from typing import Any
 
-from arcs.rewards.generated.wire import COMPACT, FAST, JSON, Unpacker, pack_result
+from arcs.rewards.generated.wire import COMPACT, FAST, JSON, PROGRESS, Unpacker, pack_result
 
 _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
@@ -152,13 +152,14 @@ def _warm_up() -> None:
 
 
 class _Worker:
-    def __init__(self, pipe: _Pipe) -> None:
+    def __init__(self, pipe: _Pipe, progress: Any = None) -> None:
         from arcs.games.base import Outcome
         from arcs.rewards.base import RewardContext
         from arcs.rewards.generated.loader import instantiate, short
         from arcs.rewards.generated.output import encode_result
 
         self.pipe = pipe
+        self.progress = progress  # shared with the trainer: the call being run (wire.PROGRESS)
         self.instances: list[Any] = []
         self._outcome, self._context, self._instantiate = Outcome, RewardContext, instantiate
         self._short, self._encode = short, encode_result
@@ -209,6 +210,9 @@ class _Worker:
         if op == "compute":
             _, i, s1, s2, a2, vs, s_o, r_adv, r_opp, outcome, step, win_rate = msg
             obj = self.instances[i]
+            self._calls[i] += 1
+            if self.progress is not None:
+                PROGRESS.pack_into(self.progress, 0, i, self._calls[i])
             try:
                 obj.context = self._context(self._outcome(outcome) if outcome else None, step, win_rate,
                                             self._queries[i])
@@ -217,6 +221,8 @@ class _Worker:
                 return self._fail(exc, "compute")
         if op == "reset":
             fn = getattr(self.instances[msg[1]], "reset", None)
+            if self.progress is not None:
+                PROGRESS.pack_into(self.progress, 0, msg[1], -1)
             try:
                 if callable(fn):
                     fn()
@@ -230,6 +236,7 @@ class _Worker:
             except BaseException as exc:  # noqa: BLE001 - RewardRejected carries the loading error
                 return self._fail(exc, "load")
             self._queries = [self._query(i) for i in range(n)]
+            self._calls = [0] * n
             self._last_keys: list[Any] = [None] * n
             return {"loaded": n}
         return {"error": f"unknown operation {op!r}", "kind": "Protocol", "where": "protocol"}
@@ -244,7 +251,12 @@ def main(argv: list[str] | None = None) -> None:
     from arcs.rewards.generated.lockdown import LockdownError, lock_down
 
     _warm_up()
-    worker = _Worker(pipe)
+    import mmap
+
+    progress = None
+    if "progress_fd" in cfg:
+        progress = mmap.mmap(cfg["progress_fd"], PROGRESS.size)  # the descriptor is closed by the lockdown
+    worker = _Worker(pipe, progress)
     try:
         layers = lock_down((cfg["fd"],), cfg["memory_mb"], cfg["cpu_s"], cfg["output_bytes"], cfg["parent"])
     except (LockdownError, OSError) as exc:
