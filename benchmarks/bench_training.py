@@ -11,7 +11,12 @@ For each game, in one run:
   (PPO of the paper, 8 envs, ``vec_env: auto``, so sharded over the usable cores),
   the game's Baseline1 reward, wall time of the whole call (start-up of the shard
   processes included);
-- **ratio** = training / (raw per core x cores used by training) (target >= 0.7).
+- **ratio** = training / (raw per core x cores used by training) (target >= 0.7);
+- **one process**: the same training with every env in this process (``vec_env: dummy``),
+  and the speed-up of the default over it;
+- **side by side**: one one-process training per core at once (what ``arcs grid --workers N``
+  and the reward search do), the machine's total env steps/s, and its ratio to the raw speed
+  of all the cores.
 
 Medians over ``--repeats``; the machine's load average is printed with the results.
 
@@ -49,16 +54,43 @@ def raw_per_core(game: str, steps: int) -> float:
     return raw_game(game, steps)
 
 
-def training(game: str, steps: int) -> tuple[float, int]:
-    """(training env steps per wall-second, shards used) with the default settings."""
+def training(game: str, steps: int, vec_env: str = "auto") -> tuple[float, int]:
+    """(training env steps per wall-second, shards used) with the default settings (``vec_env``: the
+    default ``auto``, or ``dummy`` for all envs in one process)."""
     from arcs.config import PPOConfig
     from arcs.train.attacker_env import EnvSpec
     from arcs.train.ppo import shard_count, train
 
-    ppo = PPOConfig()
+    ppo = PPOConfig(vec_env=vec_env)
+    spec = EnvSpec(game, reward="sparse")
     t = time.perf_counter()
-    train(EnvSpec(game, reward="sparse"), ppo, steps, seed=0)
-    return steps / (time.perf_counter() - t), shard_count(ppo, steps)
+    train(spec, ppo, steps, seed=0)
+    return steps / (time.perf_counter() - t), shard_count(ppo, steps, spec)
+
+
+def _one(args: tuple[str, int, int]) -> float:
+    game, steps, seed = args
+    import torch
+
+    from arcs.config import PPOConfig
+    from arcs.train.attacker_env import EnvSpec
+    from arcs.train.ppo import train
+
+    torch.set_num_threads(1)
+    train(EnvSpec(game, reward="sparse"), PPOConfig(vec_env="dummy"), steps, seed=seed)
+    return time.time()
+
+
+def side_by_side(game: str, steps: int, runs: int) -> float:
+    """Env steps per wall-second of the machine with ``runs`` one-process trainings at once (a grid
+    or a reward search with one job per core), start-up included."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    t = time.time()
+    with ProcessPoolExecutor(runs, mp_context=mp.get_context("spawn")) as pool:
+        ends = list(pool.map(_one, [(game, steps, k) for k in range(runs)]))
+    return runs * steps / (max(ends) - t)
 
 
 def main() -> None:
@@ -71,18 +103,19 @@ def main() -> None:
     from arcs.train.shards import usable_cores
 
     cores = usable_cores()
-    print(f"{'game':20s} {'raw env/s per core':>19s} {'training env/s':>15s} {'cores used':>10s} {'ratio':>7s}")
+    print(f"{'game':20s} {'raw env/s/core':>14s} | {'one run env/s':>13s} {'shards':>6s} {'ratio':>6s} | "
+          f"{'one process':>11s} {'speed-up':>8s} | {'side by side':>12s} {'runs':>4s} {'ratio':>6s}")
     for game in args.games.split(","):
-        raws, trains, ratios = [], [], []
-        used = 1
+        rows: list[tuple[float, ...]] = []
         for _ in range(args.repeats):
             raw = raw_per_core(game, args.raw_steps if game in MUJOCO else 20 * args.raw_steps)
             sps, used = training(game, args.steps)
-            raws.append(raw)
-            trains.append(sps)
-            ratios.append(sps / (raw * used))
-        print(f"{game:20s} {statistics.median(raws):19.0f} {statistics.median(trains):15.0f} {used:10d} "
-              f"{statistics.median(ratios):7.3f}", flush=True)
+            one, _ = training(game, args.steps, "dummy")
+            both = side_by_side(game, args.steps, cores)
+            rows.append((raw, sps, used, sps / (raw * used), one, sps / one, both, both / (raw * cores)))
+        m = [statistics.median(r[j] for r in rows) for j in range(8)]
+        print(f"{game:20s} {m[0]:14.0f} | {m[1]:13.0f} {m[2]:6.0f} {m[3]:6.3f} | {m[4]:11.0f} {m[5]:8.2f} | "
+              f"{m[6]:12.0f} {cores:4d} {m[7]:6.3f}", flush=True)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"({cores} usable cores of {os.cpu_count()}; load average {load}; {args.steps} training steps, "
           f"medians of {args.repeats})")

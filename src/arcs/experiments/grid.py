@@ -9,6 +9,7 @@ rate across seeds with a Student-t 95% interval and the pooled Wilson interval.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -24,7 +25,7 @@ def cell_dir(out: Path, game: str, method: str, seed: int) -> Path:
 
 
 def _run_cell(out: Path, game: str, method: str, seed: int, config: Path | None, steps: int | None,
-              extra_args: list[str]) -> tuple[str, int]:
+              extra_args: list[str], cores: int | None = None) -> tuple[str, int]:
     folder = cell_dir(out, game, method, seed)
     if RunFolder(folder).finished():
         return str(folder), 0
@@ -39,16 +40,24 @@ def _run_cell(out: Path, game: str, method: str, seed: int, config: Path | None,
             cmd += ["--steps", str(steps)]
     folder.parent.mkdir(parents=True, exist_ok=True)
     with open(folder.parent / f"seed{seed}.log", "a") as log:
-        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode
+        env = {**os.environ, "ARCS_CORES": str(cores)} if cores else None  # its share of the machine
+        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
     return str(folder), rc
 
 
 def run_grid(out: Path, games: list[str], methods: list[str], seeds: list[int], config: Path | None = None,
              steps: int | None = None, workers: int = 1, extra_args: list[str] | None = None) -> list[tuple[str, int]]:
-    """Run (or resume) every cell; ``workers`` cells at a time, each in its own process."""
+    """Run (or resume) every cell; ``workers`` cells at a time, each in its own process with its share of
+    the cores (``$ARCS_CORES``): on a small machine, cells side by side use the cores better than one
+    cell sharded over them (benchmarks/bench_training.py)."""
+    from arcs.train.shards import usable_cores
+
     cells = [(g, m, s) for g in games for m in methods for s in seeds]
-    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = [pool.submit(_run_cell, out, g, m, s, config, steps, extra_args or []) for g, m, s in cells]
+    workers = max(1, workers)
+    cores = max(1, usable_cores() // workers) if workers > 1 else None
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(_run_cell, out, g, m, s, config, steps, extra_args or [], cores)
+                   for g, m, s in cells]
         return [f.result() for f in futures]
 
 

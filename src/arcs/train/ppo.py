@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +14,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
-from arcs.config import AUTO_SHARD_STEPS, PPOConfig
+from arcs.config import AUTO_SHARD_STEP_S, AUTO_SHARD_STEPS, PPOConfig
 from arcs.rewards.base import RewardFunction
 from arcs.runs.folder import RunFolder
 from arcs.train.attacker_env import EnvSpec, file_reward_factory
@@ -74,18 +75,42 @@ class _ShardBuilder:
         return DummyVecEnv([_EnvMaker(spec, s, factory) for s in seeds])
 
 
-def shard_count(ppo: PPOConfig, steps: int | None = None) -> int:
+def shard_count(ppo: PPOConfig, steps: int | None = None, spec: EnvSpec | None = None) -> int:
     """How many shards (processes) a vector env of ``ppo`` uses for a run of ``steps`` (1: no sharding).
 
-    ``auto`` shards runs of at least :data:`~arcs.config.AUTO_SHARD_STEPS` steps (``steps`` None: of unknown
-    length, not sharded) over the usable cores;
-    ``ppo.shards`` caps the count (the reward search gives each parallel candidate its share)."""
+    ``shards`` shards over the usable cores (at most ``ppo.shards`` when set).  ``auto`` does so only
+    where it pays: a run of at least :data:`~arcs.config.AUTO_SHARD_STEPS` steps (``steps`` None: of
+    unknown length, not sharded) whose env step costs at least :data:`~arcs.config.AUTO_SHARD_STEP_S`
+    (timed on ``spec``): on cheaper envs the pipe costs more than the second core gives (measured:
+    benchmarks/bench_training.py)."""
     if ppo.vec_env == "dummy" or ppo.n_envs < 2:
         return 1
-    if ppo.vec_env == "auto" and (steps is None or steps < AUTO_SHARD_STEPS):
+    k = max(1, min(ppo.shards or usable_cores(), ppo.n_envs))
+    if ppo.vec_env == "auto" and (k == 1 or steps is None or steps < AUTO_SHARD_STEPS
+                                  or spec is None or step_cost(spec) < AUTO_SHARD_STEP_S):
         return 1
-    k = ppo.shards or usable_cores()
-    return max(1, min(k, ppo.n_envs))
+    return k
+
+
+def step_cost(spec: EnvSpec, steps: int = 64) -> float:
+    """Seconds per step of one attacker env of ``spec`` (zero actions, after a warm-up)."""
+    import time
+
+    import numpy as np
+
+    env = dataclasses.replace(spec, reward="sparse").make(seed=0)  # the game and victim, not the reward
+    try:
+        a = np.zeros(env.action_space.shape, dtype=np.float32)
+        for _ in range(8):
+            if env.step(a)[2]:
+                env.reset()
+        t = time.perf_counter()
+        for _ in range(steps):
+            if env.step(a)[2]:
+                env.reset()
+        return (time.perf_counter() - t) / steps
+    finally:
+        env.close()
 
 
 def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: RewardFactory | None = None,
@@ -100,7 +125,7 @@ def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: Rewar
     if reward_factory is None:
         reward_factory = file_reward_factory(spec)
     seeds = [seed + 1000 * i for i in range(ppo.n_envs)]
-    shards = split(ppo.n_envs, shard_count(ppo, steps))
+    shards = split(ppo.n_envs, shard_count(ppo, steps, spec))
     builders = [_ShardBuilder(spec, [seeds[i] for i in idx], reward_factory, log_dir, j)
                 for j, idx in enumerate(shards)]
     if len(builders) == 1:

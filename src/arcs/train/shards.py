@@ -41,11 +41,16 @@ class ShardError(ArcsError):
 
 
 def usable_cores() -> int:
-    """The CPU cores this process may run on."""
+    """The CPU cores this process may use: those it may run on, at most ``$ARCS_CORES`` (the share a
+    parent running several jobs at once gives each: ``arcs grid --workers``, the reward search)."""
     try:
-        return len(os.sched_getaffinity(0))
+        n = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
+        n = os.cpu_count() or 1
+    budget = os.environ.get("ARCS_CORES", "").strip()
+    if budget.isdigit() and int(budget) > 0:
+        n = min(n, int(budget))
+    return n
 
 
 def split(n: int, k: int) -> list[range]:
@@ -119,6 +124,8 @@ def _command(venv: VecEnv, cmd: str, data: Any) -> Any:
         return venv.env_is_wrapped(*data)
     if cmd == "resolve":
         return venv.resolve()  # type: ignore[attr-defined]
+    if cmd == "deferring":
+        return bool(getattr(venv, "deferring", False))
     if cmd == "close_rewards":
         fn = getattr(venv, "close_rewards", None)
         return fn() if callable(fn) else None
@@ -175,10 +182,38 @@ class _Remote:
         self.conn.close()
 
 
-class ShardedVecEnv(VecEnv):
-    """The envs of ``builders`` (one per shard, in env order) as one vector env; shard 0 runs here."""
+class _Local:
+    """One shard in this process, behind the same send/recv interface as :class:`_Remote`: the command
+    runs when its answer is asked for, so it runs while the remote shards work on theirs."""
 
-    def __init__(self, builders: Sequence[ShardBuilder]) -> None:
+    def __init__(self, build: ShardBuilder) -> None:
+        self.venv = build()
+        self._cmd: tuple[str, Any] | None = None
+
+    def send(self, cmd: str, data: Any = None) -> None:
+        self._cmd = (cmd, data)
+
+    def recv(self) -> Any:
+        assert self._cmd is not None
+        (cmd, data), self._cmd = self._cmd, None
+        return _command(self.venv, cmd, data)
+
+    def call(self, cmd: str, data: Any = None) -> Any:
+        self.send(cmd, data)
+        return self.recv()
+
+    def stop(self) -> None:
+        self.venv.close()
+
+
+class ShardedVecEnv(VecEnv):
+    """The envs of ``builders`` (one per shard, in env order) as one vector env.
+
+    With ``local`` (the default), shard 0 runs in this process and steps while the others do;
+    without, every shard has a process of its own and this one only waits for them (better where
+    the policy's forward pass and the update would otherwise slow the local shard down)."""
+
+    def __init__(self, builders: Sequence[ShardBuilder], local: bool = True) -> None:
         from arcs.runs.budget import current
 
         if not builders:
@@ -186,56 +221,60 @@ class ShardedVecEnv(VecEnv):
         for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
             os.environ.setdefault(var, "1")  # inherited by the shard processes: one BLAS thread per core
         ctx = mp.get_context("spawn")
-        self._remotes = [_Remote(ctx, b, j, current()) for j, b in enumerate(builders[1:], start=1)]
+        remote = builders[1:] if local else builders
+        self._shards: list[_Local | _Remote] = [_Remote(ctx, b, j, current()) for j, b in
+                                                 enumerate(remote, start=1 if local else 0)]
         try:
-            self._local = builders[0]()
-            spaces = [r.recv() for r in self._remotes]
+            spaces = []
+            if local:
+                first = _Local(builders[0])
+                self._shards.insert(0, first)
+                spaces.append((first.venv.observation_space, first.venv.action_space, first.venv.num_envs))
+            spaces += [r.recv() for r in self._shards if isinstance(r, _Remote)]
         except BaseException:
-            self._stop_remotes()
+            self._stop_all()
             raise
-        sizes = [self._local.num_envs] + [n for _, _, n in spaces]
         self._ranges, start = [], 0
-        for size in sizes:
+        for _, _, size in spaces:
             self._ranges.append(range(start, start + size))
             start += size
-        super().__init__(start, self._local.observation_space, self._local.action_space)
-        self._actions: np.ndarray | None = None
+        super().__init__(start, spaces[0][0], spaces[0][1])
         self._pending: list[list[dict[str, Any]]] = []  # the infos of each step whose rewards are deferred
+        self._deferring = bool(self._shards[0].call("deferring"))
         self.closed = False
+
+    def _all(self, cmd: str, data: Callable[[range], Any] | None = None) -> list[Any]:
+        """Send ``cmd`` to every shard (``data(its env range)``), then collect the answers in shard order
+        (the local shard works while the remote ones do)."""
+        for sh, idx in zip(self._shards, self._ranges, strict=True):
+            sh.send(cmd, data(idx) if data is not None else None)
+        return [sh.recv() for sh in self._shards]
 
     # -- stepping -------------------------------------------------------------------------------
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = actions
-        for r, idx in zip(self._remotes, self._ranges[1:], strict=True):
-            r.send("step", actions[idx.start:idx.stop])
+        for sh, idx in zip(self._shards, self._ranges, strict=True):
+            sh.send("step", actions[idx.start:idx.stop])
 
     def step_wait(self) -> Any:
-        assert self._actions is not None, "step_async first"
-        idx = self._ranges[0]
-        parts = [self._local.step(self._actions[idx.start:idx.stop])]
-        parts += [r.recv() for r in self._remotes]
-        self._actions = None
+        parts = [sh.recv() for sh in self._shards]
         obs = _concat([p[0] for p in parts])
         rews = np.concatenate([p[1] for p in parts])
         dones = np.concatenate([p[2] for p in parts])
         infos = [info for p in parts for info in p[3]]
-        if self.deferring:
+        if self._deferring:
             self._pending.append(infos)
         return obs, rews, dones, infos
 
     @property
     def deferring(self) -> bool:
         """Whether the shards' rewards arrive late (:meth:`resolve`; generated rewards in training)."""
-        return bool(getattr(self._local, "deferring", False))
+        return self._deferring
 
     def resolve(self) -> Any:
         """Every shard's deferred rewards since the last call (see
         :meth:`~arcs.rewards.generated.vec.BatchedRewardVecEnv.resolve`), in env order; the episode
         records are written into the infos this env returned."""
-        for r in self._remotes:
-            r.send("resolve")
-        parts = [self._local.resolve()]  # type: ignore[attr-defined]
-        parts += [r.recv() for r in self._remotes]
+        parts = self._all("resolve")
         infos, self._pending = self._pending, []
         records = []
         for (_, _, recs), idx in zip(parts, self._ranges, strict=True):
@@ -247,10 +286,7 @@ class ShardedVecEnv(VecEnv):
                 records)
 
     def reset(self) -> Any:
-        for r in self._remotes:
-            r.send("reset")
-        parts = [(self._local.reset(), list(getattr(self._local, "reset_infos", [{}] * self._local.num_envs)))]
-        parts += [r.recv() for r in self._remotes]
+        parts = self._all("reset")
         self.reset_infos = [info for _, infos in parts for info in infos]
         self._reset_seeds()
         self._reset_options()
@@ -261,16 +297,12 @@ class ShardedVecEnv(VecEnv):
         """Seed env ``i`` with ``seed + i``, as one ``DummyVecEnv`` would (a random base when None)."""
         if seed is None:
             seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
-        out = list(self._local.seed(seed))
-        for r, idx in zip(self._remotes, self._ranges[1:], strict=True):
-            out += list(r.call("seed", seed + idx.start))
-        return out
+        base = seed
+        return [s for part in self._all("seed", lambda idx: base + idx.start) for s in part]
 
     def set_options(self, options: list[dict] | dict | None = None) -> None:
         per_env = deepcopy([options or {}] * self.num_envs) if not isinstance(options, list) else options
-        self._local.set_options(per_env[self._ranges[0].start:self._ranges[0].stop])
-        for r, idx in zip(self._remotes, self._ranges[1:], strict=True):
-            r.call("options", per_env[idx.start:idx.stop])
+        self._all("options", lambda idx: per_env[idx.start:idx.stop])
 
     def _shards_of(self, indices: Any) -> list[tuple[int, list[int]]]:
         """``(shard, local indices)`` for the global ``indices``, in the order given."""
@@ -284,56 +316,48 @@ class ShardedVecEnv(VecEnv):
                 out.append((j, [i - self._ranges[j].start]))
         return out
 
-    def _each(self, indices: Any, local: Callable[[list[int]], list[Any]], cmd: str,
-              data: Callable[[list[int]], Any]) -> list[Any]:
+    def _each(self, indices: Any, cmd: str, data: Callable[[list[int]], Any]) -> list[Any]:
         out: list[Any] = []
         for j, idx in self._shards_of(indices):
-            out += (local(idx) if j == 0 else self._remotes[j - 1].call(cmd, data(idx))) or []
+            out += self._shards[j].call(cmd, data(idx)) or []
         return out
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
-        return self._each(indices, lambda idx: self._local.get_attr(attr_name, idx), "get_attr",
-                          lambda idx: (attr_name, idx))
+        return self._each(indices, "get_attr", lambda idx: (attr_name, idx))
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
-        self._each(indices, lambda idx: self._local.set_attr(attr_name, value, idx), "set_attr",
-                   lambda idx: (attr_name, value, idx))
+        self._each(indices, "set_attr", lambda idx: (attr_name, value, idx))
 
     def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list[Any]:
-        return self._each(indices,
-                          lambda idx: self._local.env_method(method_name, *method_args, indices=idx, **method_kwargs),
-                          "env_method", lambda idx: (method_name, method_args, method_kwargs, idx))
+        return self._each(indices, "env_method", lambda idx: (method_name, method_args, method_kwargs, idx))
 
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
-        return self._each(indices, lambda idx: self._local.env_is_wrapped(wrapper_class, idx), "is_wrapped",
-                          lambda idx: (wrapper_class, idx))
+        return self._each(indices, "is_wrapped", lambda idx: (wrapper_class, idx))
 
     # -- shutting down ----------------------------------------------------------------------------
     def close_rewards(self) -> None:
         """Stop every shard's reward worker (see :class:`~arcs.rewards.generated.vec.BatchedRewardVecEnv`)."""
-        fn = getattr(self._local, "close_rewards", None)
-        if callable(fn):
-            fn()
-        for r in self._remotes:
-            if r.proc.is_alive():
-                r.call("close_rewards")
+        for sh in self._shards:
+            if not isinstance(sh, _Remote) or sh.proc.is_alive():
+                sh.call("close_rewards")
 
-    def _stop_remotes(self) -> None:
-        for r in self._remotes:
-            r.stop()
+    def _stop_all(self) -> None:
+        for sh in self._shards:
+            sh.stop()
 
     def close(self) -> None:
         if self.closed:
             return
         self.closed = True
-        try:
-            self._local.close()
-        finally:
-            self._stop_remotes()
+        self._stop_all()
 
     @property
     def shard_sizes(self) -> list[int]:
         return [len(r) for r in self._ranges]
+
+    @property
+    def _remotes(self) -> list[_Remote]:
+        return [sh for sh in self._shards if isinstance(sh, _Remote)]
 
 
 def _concat(parts: list[Any]) -> Any:
