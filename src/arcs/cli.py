@@ -37,7 +37,8 @@ def _add_ppo_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--batch-size", type=_positive, help="minibatch size (default 512)")
     g.add_argument("--n-epochs", type=_positive, help="epochs per update (default 4)")
     g.add_argument("--lr", type=float, help="learning rate (default 3e-4)")
-    g.add_argument("--vec-env", choices=["dummy", "subproc"], help="one process (default) or one per env")
+    g.add_argument("--vec-env", choices=["auto", "dummy", "shards"],
+                   help="auto (default: shards where they pay), dummy (one process) or shards (one per core)")
 
 
 def _console() -> Any:
@@ -48,9 +49,11 @@ def _console() -> Any:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    import arcs
     from arcs.games import DEFAULT_GAME
 
     ap = argparse.ArgumentParser(prog="arcs", description="Black-box adversarial policy training (ARCS).")
+    ap.add_argument("--version", action="version", version=f"arcs {arcs.__version__}")
     ap.add_argument("--zoo-dir", type=Path, help="folder holding the agent-zoo victim files "
                                                 "(sets ARCS_ZOO_DIR; default: the `arcs zoo download` cache)")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -65,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--out", type=Path, help="run folder (default runs/GAME__METHOD__sSEED__TIME)")
     a.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     a.add_argument("--config", type=Path, help="YAML/JSON config file (flags override it)")
+    a.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one setting, checked against the typed settings (repeatable): ppo.NAME, a run "
+                        "setting (steps, eval_episodes, ...) or a method setting (critical.c1, search.rounds, ...)")
     a.add_argument("--eval-episodes", type=_positive, help="evaluation episodes (default 200)")
     a.add_argument("--checkpoint-every", type=_positive, help="steps between checkpoints (default 50000)")
     a.add_argument("--stochastic-victim", action="store_true", help="sample the victim's actions")
@@ -141,6 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("victims", help="list victim schemes and shipped victims")
     v.add_argument("--game", help="show only victims for this game")
     sub.add_parser("methods", help="list the attack methods")
+    sh = sub.add_parser("show", help="print a run folder's resolved config, status and results")
+    sh.add_argument("run", type=Path, help="a run folder")
     from arcs.victims import zoo_cli
 
     zoo_cli.add_parser(sub)
@@ -182,6 +190,12 @@ def cmd_attack(args: argparse.Namespace) -> int:
     if args.stochastic_victim:
         cfg.victim_stochastic = True
     _apply_ppo_flags(args, cfg)
+    if args.set:
+        if args.resume:
+            raise ArcsError("--set changes a new run's settings; a resumed run keeps its own (see arcs show DIR)")
+        from arcs.methods.overrides import apply_overrides
+
+        apply_overrides(cfg, args.set)
     from arcs.rewards.generated import (
         UNSAFE_NOTE,
         check_reward_source,
@@ -408,7 +422,17 @@ def cmd_games(args: argparse.Namespace) -> int:
     from arcs.games import GAMES, make_game
 
     if args.name:
-        print(make_game(args.name).describe().as_text())
+        try:
+            print(make_game(args.name).describe().as_text())
+        except ArcsError as exc:
+            from arcs.games.static import stored_description
+
+            entry = GAMES.entry(args.name) if args.name in GAMES else None
+            text = stored_description(args.name) if entry is not None and entry.extra else None
+            if text is None:
+                raise
+            print(text.rstrip())
+            print(f"\n(to play it: pip install 'arcs[{entry.extra}]'; {exc})")
         return 0
     t = Table(title="games")
     for col in ("name", "needs", "description"):
@@ -452,6 +476,25 @@ def cmd_zoo(args: argparse.Namespace) -> int:
     from arcs.victims import zoo_cli
 
     return zoo_cli.run(args)
+
+
+@subcommand("show")
+def cmd_show(args: argparse.Namespace) -> int:
+    import yaml
+
+    from arcs.runs.folder import RunFolder
+
+    folder = RunFolder.open(args.run)
+    print(f"# {folder.path}: {folder.status().get('state', '?')}")
+    print(yaml.safe_dump(folder.config(), sort_keys=False, default_flow_style=None).rstrip())
+    ev = folder.path / "eval.json"
+    if ev.is_file():
+        results = json.loads(ev.read_text()).get("results", {})
+        for name, res in results.items() if isinstance(results, dict) else ():
+            rate = res.get("success_rate", {}) if isinstance(res, dict) else {}
+            if isinstance(rate, dict) and {"value", "low", "high"} <= set(rate):
+                print(f"# {name}: success {rate['value']:.3f} [{rate['low']:.3f}, {rate['high']:.3f}]")
+    return 0
 
 
 @subcommand("methods")

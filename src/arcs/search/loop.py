@@ -323,8 +323,13 @@ class RewardSearch:
                                                "final_win_rate": final_win_rate(c.result["feedback"])
                                                if c.result else None} for c in cands]})
                 if incumbent:
+                    why = ev.get("reason") or ""
+                    if ev["fallback"] and ev.get("fallback_reason"):
+                        why = f"{why} (the evaluator's answer was unusable: {ev['fallback_reason']})"
+                    rate = final_win_rate(incumbent["feedback"]) if incumbent.get("feedback") else None
                     self.log(f"  best after round {rnd}: {incumbent['label']}"
-                             f"{' (fallback)' if ev['fallback'] else ''}")
+                             + (f", final training win rate {rate:.3f}" if rate is not None else "")
+                             + (f"; why: {_one_line(why)}" if why else ""))
         except BaseException as exc:
             self._status("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=str(exc)[:500])
             raise
@@ -354,3 +359,8 @@ def run_search(cfg: SearchConfig, out: str | Path, resume: bool = False, backend
     """Run (or resume) a reward search in ``out``; returns the selected reward file and the summary."""
     return RewardSearch(cfg, out, resume=resume, backend=backend, executor=executor, log=log).run()
 
+
+def _one_line(text: str, limit: int = 200) -> str:
+    """``text`` (an evaluator's reason: untrusted LLM output) as one printable line."""
+    flat = " ".join("".join(c if c.isprintable() else " " for c in str(text)).split())
+    return flat if len(flat) <= limit else flat[:limit] + "..."

@@ -1,0 +1,130 @@
+"""``--set KEY=VALUE`` overrides of a run's configuration, checked against the typed settings.
+
+Keys (dotted, case-sensitive):
+
+- ``ppo.NAME``: a field of :class:`~arcs.config.PPOConfig` (``ppo.learning_rate=1e-4``);
+- ``NAME``: a field of :class:`~arcs.config.AttackConfig` (``steps=200000``, ``eval_episodes=100``);
+- ``SECTION.NAME`` with SECTION one of :data:`SECTIONS` (``critical.c1=12``,
+  ``search.rounds=2``), or a bare ``NAME``: a setting of a method (the ``extra``
+  section of a config file), typed by the method settings dataclass that declares it.
+
+A key nothing declares is an error naming the close matches; a value is converted to
+the field's type (``1e-4`` a float, ``[64, 64]`` a list, ``none`` None) or refused
+with the field's type in the message.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import json
+import types
+import typing
+from typing import Any
+
+from arcs.config import AttackConfig, PPOConfig
+from arcs.errors import ArcsError
+
+# prefixes that address the method settings (the config file's ``extra`` section)
+SECTIONS = ("extra", "method", "critical", "cs", "mask", "finetune", "search")
+
+
+def _fields(cls: type) -> dict[str, Any]:
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
+
+
+def method_fields() -> dict[str, Any]:
+    """Every method setting any registered method declares, with its type."""
+    from arcs.methods import registry as reg
+
+    out: dict[str, Any] = {}
+    for entry in reg.METHODS:
+        out.update(_fields(entry.load().settings_type))
+    return out
+
+
+def _convert(text: str, kind: Any, key: str) -> Any:
+    """``text`` as a value of type ``kind`` (an annotation)."""
+    low = text.strip().lower()
+    args = typing.get_args(kind)
+    origin = typing.get_origin(kind)
+    if origin in (typing.Union, types.UnionType):
+        if low in ("none", "null") and type(None) in args:
+            return None
+        errors = []
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _convert(text, a, key)
+            except ArcsError as exc:
+                errors.append(str(exc))
+        raise ArcsError(errors[0] if errors else f"--set {key}: cannot read {text!r}")
+    try:
+        if kind is bool:
+            if low in ("true", "1", "yes", "on"):
+                return True
+            if low in ("false", "0", "no", "off"):
+                return False
+            raise ValueError
+        if kind is int:
+            return int(text)
+        if kind is float:
+            return float(text)
+        if kind is str:
+            return text
+        if origin in (list, dict) or kind in (list, dict):
+            value = json.loads(text)
+            if not isinstance(value, origin or kind):
+                raise ValueError
+            return value
+    except ValueError:
+        pass
+    name = getattr(kind, "__name__", str(kind))
+    raise ArcsError(f"--set {key}={text}: expected a value of type {name}")
+
+
+def _unknown(key: str, known: list[str]) -> ArcsError:
+    close = difflib.get_close_matches(key, known, n=3)
+    hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+    return ArcsError(f"--set {key}: no such setting{hint}; settings: ppo.* ({', '.join(_fields(PPOConfig))}), "
+                     f"the run's ({', '.join(k for k in _fields(AttackConfig) if k not in ('ppo', 'extra'))}) "
+                     f"and the methods' (see `arcs methods`)")
+
+
+def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]]:
+    """Apply ``KEY=VALUE`` items to ``cfg`` in order; the ``(key, value)`` pairs applied."""
+    ppo_fields, run_fields = _fields(PPOConfig), _fields(AttackConfig)
+    run_fields = {k: v for k, v in run_fields.items() if k not in ("ppo", "extra")}
+    meth = method_fields()
+    known = [f"ppo.{k}" for k in ppo_fields] + list(run_fields) + list(meth)
+    applied: list[tuple[str, Any]] = []
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ArcsError(f"--set {item!r}: write KEY=VALUE, e.g. --set ppo.learning_rate=1e-4")
+        head, dot, name = key.partition(".")
+        if dot and head == "ppo":
+            if name not in ppo_fields:
+                raise _unknown(key, known)
+            value = _convert(text, ppo_fields[name], key)
+            setattr(cfg.ppo, name, value)
+        elif dot and head in SECTIONS:
+            if name not in meth:
+                raise _unknown(name, known)
+            value = _convert(text, meth[name], key)
+            cfg.extra[name] = value
+        elif dot:
+            raise _unknown(key, known)
+        elif key in run_fields:
+            value = _convert(text, run_fields[key], key)
+            setattr(cfg, key, value)
+        elif key in meth:
+            value = _convert(text, meth[key], key)
+            cfg.extra[key] = value
+        else:
+            raise _unknown(key, known)
+        applied.append((key, value))
+    return applied

@@ -1,0 +1,44 @@
+"""What a new user meets first: game descriptions without the extras, the search's reasons."""
+
+from __future__ import annotations
+
+import pytest
+
+from arcs.errors import ArcsError
+from arcs.games import GAMES
+
+
+@pytest.mark.parametrize("name", [e.name for e in GAMES if e.extra])
+def test_stored_descriptions_match_the_live_games(name):
+    from arcs.games import make_game
+    from arcs.games.static import stored_description
+
+    try:
+        live = make_game(name).describe().as_text()
+    except ArcsError:
+        pytest.skip(f"the {GAMES.entry(name).extra} extra is not installed")
+    assert stored_description(name) == live + "\n", "re-run scripts/write_game_descriptions.py"
+
+
+def test_a_game_is_described_without_its_extra(monkeypatch, capsys):
+    import arcs.games
+    from arcs.cli import main
+
+    def missing(name, **kwargs):
+        raise ArcsError("this game needs the optional 'mujoco' dependencies (mujoco is missing)")
+
+    monkeypatch.setattr(arcs.games, "make_game", missing)
+    assert main(["games", "sumo-humans"]) == 0
+    out = capsys.readouterr().out
+    assert "Sumo" in out and "pip install 'arcs[mujoco]'" in out
+    assert main(["games", "nosuchgame"]) == 2
+
+
+def test_the_search_says_why_it_picked_its_best(tmp_path, capsys):
+    from arcs.cli import main
+
+    rc = main(["search", "--game", "sumo2d", "--llm", "offline", "--rounds", "1", "--candidates", "2",
+               "--steps", "256", "--workers", "1", "--out", str(tmp_path / "s"), "--n-envs", "2", "--n-steps", "64"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "best after round 1:" in out and "final training win rate" in out and "why:" in out

@@ -1,0 +1,61 @@
+"""--set KEY=VALUE overrides, arcs show, arcs --version and python -m arcs."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from arcs.config import AttackConfig
+from arcs.errors import ArcsError
+from arcs.methods.overrides import apply_overrides
+
+
+def test_overrides_are_typed_and_land_where_they_belong():
+    cfg = AttackConfig(method="arcs")
+    applied = apply_overrides(cfg, ["ppo.learning_rate=1e-4", "ppo.net_arch=[32, 32]", "ppo.norm_reward=false",
+                                    "steps=1234", "critical.c1=12", "search.rounds=2", "lam=0.5",
+                                    "finetune_steps=none"])
+    assert cfg.ppo.learning_rate == 1e-4 and cfg.ppo.net_arch == [32, 32] and cfg.ppo.norm_reward is False
+    assert cfg.steps == 1234
+    assert cfg.extra == {"c1": 12, "rounds": 2, "lam": 0.5, "finetune_steps": None}
+    assert applied[0] == ("ppo.learning_rate", 1e-4)
+    from arcs.methods.registry import METHODS
+
+    settings = METHODS.get("arcs").settings(cfg)  # the strict loader accepts what --set wrote
+    assert settings.c1 == 12 and settings.lam == 0.5
+
+
+@pytest.mark.parametrize("item, message", [
+    ("ppo.lerning_rate=1", "did you mean ppo.learning_rate"),
+    ("critical.c1=twelve", "expected a value of type int"),
+    ("lamda=0.1", "did you mean lam"),
+    ("steps", "write KEY=VALUE"),
+    ("nosuch.thing=1", "no such setting"),
+])
+def test_a_bad_override_is_an_error_that_helps(item, message):
+    with pytest.raises(ArcsError, match=message):
+        apply_overrides(AttackConfig(), [item])
+
+
+def test_the_cli_saves_the_overridden_config_and_show_prints_it(tmp_path, capsys):
+    from arcs.cli import main
+
+    out = tmp_path / "run"
+    rc = main(["attack", "--game", "pass2d", "--steps", "256", "--out", str(out), "--eval-episodes", "4",
+               "--n-envs", "2", "--n-steps", "64", "--set", "ppo.learning_rate=0.001", "--set", "eval_seed=5"])
+    assert rc == 0
+    capsys.readouterr()
+    assert main(["show", str(out)]) == 0
+    shown = capsys.readouterr().out
+    assert "learning_rate: 0.001" in shown and "eval_seed: 5" in shown and "finished" in shown
+    assert "# zero: success" in shown and "# attacker: success" in shown
+    assert main(["attack", "--resume", "--out", str(out), "--set", "steps=1"]) == 2
+
+
+def test_version_and_python_dash_m():
+    import arcs
+
+    out = subprocess.run([sys.executable, "-m", "arcs", "--version"], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == f"arcs {arcs.__version__}"
