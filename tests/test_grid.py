@@ -19,3 +19,65 @@ def test_grid_summary_aggregates_seeds_and_counts_references_once(tmp_path):
     text = summarize(tmp_path)
     assert "| baseline2 | 3 | 0.300 [" in text
     assert "| zero (reference) | 1 |" in text and "| random (reference) | 1 |" in text
+
+
+def test_report_of_a_real_grid_has_the_paper_layout_curves_bars_and_csv(tmp_path):
+    import csv
+
+    from arcs.experiments.grid import run_grid
+    from arcs.reports.grid_report import write_report
+
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text("steps: 512\neval_episodes: 6\nppo:\n  n_envs: 2\n  n_steps: 64\n  batch_size: 64\n"
+                   "  n_epochs: 1\n")
+    out = tmp_path / "grid"
+    rcs = run_grid(out, ["pass2d"], ["baseline1", "baseline2"], [0, 1], config=cfg, workers=2)
+    assert all(rc == 0 for _, rc in rcs)
+    stale = out / "pass2d" / "baseline2" / "seed7"  # killed before it finished: listed, not counted
+    stale.mkdir(parents=True)
+    (stale / "config.json").write_text(json.dumps({"steps": 512}))
+    (stale / "status.json").write_text(json.dumps({"state": "interrupted"}))
+    text = write_report(out, "tiny").read_text()
+    assert "4 of 5 cells finished." in text and "pass2d/baseline2/seed7" in text
+    assert "| pass2d | " in text and "(2 seeds)" in text
+    assert (out / "report" / "curves_pass2d.png").is_file() and (out / "report" / "bars_pass2d.png").is_file()
+    rows = list(csv.DictReader(open(out / "report" / "results.csv")))
+    assert len(rows) == 4 * 3  # 4 finished cells x (attacker, zero, random)
+    assert {r["attacker"] for r in rows} == {"Baseline1", "Baseline2", "zero", "random"}
+
+
+def test_an_experiment_file_runs_its_variant_resumes_and_refuses_another(tmp_path):
+    import pytest
+
+    from arcs.errors import ArcsError
+    from arcs.experiments.files import run_experiment
+
+    spec = tmp_path / "tiny.yaml"
+    spec.write_text("description: a tiny grid\nvariants:\n  fast:\n    games: [pass2d]\n    methods: [baseline1]\n"
+                    "    seeds: [0]\n    settings: {steps: 256, eval_episodes: 4, ppo: {n_envs: 2, n_steps: 64, "
+                    "batch_size: 64, n_epochs: 1}}\n  other:\n    games: [sumo2d]\n    methods: [baseline1]\n"
+                    "    seeds: [0]\n")
+    out = tmp_path / "exp"
+    report = run_experiment(str(spec), "fast", out)
+    text = report.read_text()
+    assert "arcs experiment run tiny --variant fast" in text and "1 of 1 cells finished." in text
+    mtime = (out / "pass2d" / "baseline1" / "seed0" / "eval.json").stat().st_mtime
+    run_experiment(str(spec), "fast", out)  # finished cells are left as they are
+    assert (out / "pass2d" / "baseline1" / "seed0" / "eval.json").stat().st_mtime == mtime
+    with pytest.raises(ArcsError, match="use another --out"):
+        run_experiment(str(spec), "other", out)
+
+
+def test_the_shipped_experiment_files_are_valid():
+    from arcs.experiments.files import load, variant
+    from arcs.games import GAMES
+    from arcs.methods import METHODS
+    from arcs.methods.overrides import method_fields
+
+    for name in ("table1", "table2", "figure2"):
+        path, data = load(name)
+        assert set(data["variants"]) == {"fast", "paper"}
+        for vname in data["variants"]:
+            v = variant(data, vname, path)
+            assert all(g in GAMES for g in v.games) and all(m in METHODS for m in v.methods)
+            assert set(v.settings.get("extra", {})) <= set(method_fields())

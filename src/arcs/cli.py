@@ -147,6 +147,18 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("victims", help="list victim schemes and shipped victims")
     v.add_argument("--game", help="show only victims for this game")
     sub.add_parser("methods", help="list the attack methods")
+    ex = sub.add_parser("experiment", help="run one paper table or figure (configs/experiments/NAME.yaml)")
+    exs = ex.add_subparsers(dest="action", required=True)
+    exr = exs.add_parser("run", help="run (or resume) a variant of an experiment, then write its report")
+    exr.add_argument("name", help="table1, table2, figure2, ... or an experiment .yaml file")
+    exr.add_argument("--variant", default="fast", help="fast (this machine) or paper (a cluster); default fast")
+    exr.add_argument("--out", type=Path, required=True, help="the experiment's folder (cells: OUT/GAME/METHOD/seedS)")
+    exr.add_argument("--workers", type=_positive, help="cells at once (default: the variant's)")
+    exs.add_parser("list", help="list the experiment files and their variants")
+    rp = sub.add_parser("report", help="write the report of a grid folder: tables in the paper's layout, "
+                                       "curves, bars, CSV")
+    rp.add_argument("dir", type=Path, help="a grid folder (DIR/GAME/METHOD/seedS)")
+    rp.add_argument("--title", help="the report's title")
     sh = sub.add_parser("show", help="print a run folder's resolved config, status and results")
     sh.add_argument("run", type=Path, help="a run folder")
     from arcs.victims import zoo_cli
@@ -476,6 +488,36 @@ def cmd_zoo(args: argparse.Namespace) -> int:
     from arcs.victims import zoo_cli
 
     return zoo_cli.run(args)
+
+
+@subcommand("experiment")
+def cmd_experiment(args: argparse.Namespace) -> int:
+    from arcs.experiments import files
+
+    if args.action == "list":
+        seen = set()
+        for d in files.experiments_dirs():
+            for p in sorted(d.glob("*.yaml")) if d.is_dir() else []:
+                if p.stem in seen:
+                    continue
+                seen.add(p.stem)
+                _, data = files.load(str(p))
+                print(f"{p.stem:10s} {', '.join(data['variants']):14s} {data.get('description', '')}")
+        return 0
+    path = files.run_experiment(args.name, args.variant, args.out, args.workers)
+    print(f"report: {path}")
+    return 0
+
+
+@subcommand("report")
+def cmd_report(args: argparse.Namespace) -> int:
+    from arcs.reports.grid_report import write_report
+
+    if not args.dir.is_dir():
+        raise ArcsError(f"{args.dir} is not a folder (give the --out folder of arcs grid or arcs experiment run)")
+    path = write_report(args.dir, args.title)
+    print(f"report: {path}")
+    return 0
 
 
 @subcommand("show")
