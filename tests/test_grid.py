@@ -74,10 +74,26 @@ def test_the_shipped_experiment_files_are_valid():
     from arcs.methods import METHODS
     from arcs.methods.overrides import method_fields
 
-    for name in ("table1", "table2", "figure2"):
+    for name in ("table1", "table2", "figure2", "transfer"):
         path, data = load(name)
         assert set(data["variants"]) == {"fast", "paper"}
         for vname in data["variants"]:
             v = variant(data, vname, path)
             assert all(g in GAMES for g in v.games) and all(m in METHODS for m in v.methods)
             assert set(v.settings.get("extra", {})) <= set(method_fields())
+
+
+def test_transfer_scores_every_attacker_against_every_victim(tmp_path):
+    from arcs.experiments.grid import run_grid
+    from arcs.experiments.transfer import parse_victims, write_transfer
+
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text("steps: 256\neval_episodes: 4\nppo: {n_envs: 2, n_steps: 64, batch_size: 64, n_epochs: 1}\n")
+    out = tmp_path / "grid"
+    assert all(rc == 0 for _, rc in run_grid(out, ["pass2d"], ["baseline1"], [0, 1], config=cfg))
+    md = write_transfer(out, parse_victims(["pass2d=builtin:pass2d,random"]), episodes=6)
+    text = md.read_text()
+    assert "| baseline1/seed0 |" in text and "| baseline1/seed1 |" in text and "| zero (reference) |" in text
+    assert (out / "report" / "transfer_pass2d.png").is_file()
+    rows = (out / "report" / "transfer.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 3 * 2  # header + (2 attackers + zero) x 2 victims

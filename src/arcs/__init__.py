@@ -1,3 +1,3 @@
 """arcs: black-box adversarial policy training (ARCS and its baselines)."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

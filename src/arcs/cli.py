@@ -41,6 +41,18 @@ def _add_ppo_flags(p: argparse.ArgumentParser) -> None:
                    help="auto (default: shards where they pay), dummy (one process) or shards (one per core)")
 
 
+def _add_game_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--victim-agent", help="for a PettingZoo game: the victim's agent name (the other agent attacks)")
+    p.add_argument("--outcome", help="for a PettingZoo game: package.module:function deciding each episode's "
+                                     "outcome (default: the sign of the victim's final reward)")
+
+
+def _apply_game_flags(args: argparse.Namespace, cfg: Any) -> None:
+    for flag in ("victim_agent", "outcome"):
+        if getattr(args, flag, None) is not None:
+            cfg.game_kwargs[flag] = getattr(args, flag)
+
+
 def _console() -> Any:
     """A rich console; piped to a file, tables keep their natural width instead of wrapping at 80."""
     from rich.console import Console
@@ -59,7 +71,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
 
     a = sub.add_parser("attack", help="train an attacker against a victim, then evaluate it")
-    a.add_argument("--game", help=f"game name (default {DEFAULT_GAME}; see `arcs games`)")
+    a.add_argument("--game", help=f"game name (default {DEFAULT_GAME}; see `arcs games`), or package.module:factory "
+                                  "of a PettingZoo two-agent env or an arcs game")
+    _add_game_flags(a)
     a.add_argument("--victim", help="victim spec (default: the game's own; see `arcs victims`)")
     a.add_argument("--method", help="attack method (default baseline1; see `arcs methods`)")
     a.add_argument("--reward", type=Path, help="train on this reward file (checked by the generated-code safety path)")
@@ -87,6 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--attacker", help="with --game: an attacker .zip, a run folder, scripted:NAME, zero or random")
     e.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
     e.add_argument("--game", help="game (default: the run's)")
+    _add_game_flags(e)
     e.add_argument("--victim", help="victim (default: the run's, or the game's own)")
     e.add_argument("--episodes", type=_positive, default=200)
     e.add_argument("--seed", type=int, default=10_000, help="first episode seed")
@@ -98,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("critical", help="train the critical-state mask and validate it (paper Table 2)")
     c.add_argument("--game", help="game (default sumo2d)")
+    _add_game_flags(c)
     c.add_argument("--victim", help="victim (default: the game's own)")
     c.add_argument("--attacker", default="zero",
                    help="who plays the attacker's seat: zero (default), random, scripted:NAME, a run folder "
@@ -125,6 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--opponent", help="drive the attacker's seat with this policy spec instead "
                                       "(e.g. zoo:... for zoo-vs-zoo, zero, random)")
     r.add_argument("--game", help="game (default: the run's)")
+    _add_game_flags(r)
     r.add_argument("--victim", help="victim (default: the run's, or the game's own)")
     r.add_argument("--episodes", type=_positive, default=1)
     r.add_argument("--seed", type=int, default=0)
@@ -155,6 +172,12 @@ def build_parser() -> argparse.ArgumentParser:
     exr.add_argument("--out", type=Path, required=True, help="the experiment's folder (cells: OUT/GAME/METHOD/seedS)")
     exr.add_argument("--workers", type=_positive, help="cells at once (default: the variant's)")
     exs.add_parser("list", help="list the experiment files and their variants")
+    tr = sub.add_parser("transfer", help="score every attacker of a grid against every victim of its game")
+    tr.add_argument("dir", type=Path, help="a grid folder (DIR/GAME/METHOD/seedS)")
+    tr.add_argument("--victims", action="append", required=True, metavar="GAME=V1,V2",
+                    help="the victims of one game (repeat for more games)")
+    tr.add_argument("--episodes", type=_positive, default=100, help="evaluation episodes per cell (default 100)")
+    tr.add_argument("--seed", type=int, default=10_000, help="first episode seed")
     rp = sub.add_parser("report", help="write the report of a grid folder: tables in the paper's layout, "
                                        "curves, bars, CSV")
     rp.add_argument("dir", type=Path, help="a grid folder (DIR/GAME/METHOD/seedS)")
@@ -202,6 +225,7 @@ def cmd_attack(args: argparse.Namespace) -> int:
     if args.stochastic_victim:
         cfg.victim_stochastic = True
     _apply_ppo_flags(args, cfg)
+    _apply_game_flags(args, cfg)
     if args.set:
         if args.resume:
             raise ArcsError("--set changes a new run's settings; a resumed run keeps its own (see arcs show DIR)")
@@ -304,6 +328,7 @@ def _attacker_source(args: argparse.Namespace):
         cfg.game = args.game
     if args.victim is not None:
         cfg.victim = args.victim
+    _apply_game_flags(args, cfg)
     check_config(cfg, method=False)  # evaluation only: no method settings apply
     if spec is None:
         return cfg, None
@@ -329,6 +354,7 @@ def cmd_critical(args: argparse.Namespace) -> int:
         cfg.victim = args.victim
     cfg.seed = args.seed
     _apply_ppo_flags(args, cfg)
+    _apply_game_flags(args, cfg)
     check_config(cfg, method=False)
     settings = MaskSettings(dense_reward=args.dense_reward)
     if args.n_steps is not None:  # the mask's own rollout length per env (its default: 256)
@@ -404,7 +430,7 @@ def cmd_record(args: argparse.Namespace) -> int:
 @subcommand("grid")
 def cmd_grid(args: argparse.Namespace) -> int:
     from arcs.experiments.grid import run_grid, summarize
-    from arcs.games import GAMES
+    from arcs.games import check_game_name
     from arcs.methods import METHODS
 
     games, methods = args.games.split(","), args.methods.split(",")
@@ -413,7 +439,7 @@ def cmd_grid(args: argparse.Namespace) -> int:
     except ValueError:
         raise ArcsError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
     for g in games:
-        GAMES.entry(g)
+        check_game_name(g)
     for m in methods:
         METHODS.entry(m)
     if not args.summarize:
@@ -457,6 +483,7 @@ def cmd_games(args: argparse.Namespace) -> int:
 
 @subcommand("victims")
 def cmd_victims(args: argparse.Namespace) -> int:
+    from rich.markup import escape
     from rich.table import Table
 
     from arcs.victims import SCHEMES, builtin_dir, builtin_names
@@ -466,7 +493,7 @@ def cmd_victims(args: argparse.Namespace) -> int:
     t.add_column("scheme")
     t.add_column("use")
     for e in SCHEMES:
-        t.add_row(e.name, e.summary)
+        t.add_row(e.name, escape(e.summary))  # summaries hold [brackets] rich would read as markup
     _console().print(t)
     b = Table(title="shipped victims (win rate of the victim against reference attackers)")
     for col in ("victim", "game", "vs zero", "vs random", "trained"):
@@ -506,6 +533,16 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         return 0
     path = files.run_experiment(args.name, args.variant, args.out, args.workers)
     print(f"report: {path}")
+    return 0
+
+
+@subcommand("transfer")
+def cmd_transfer(args: argparse.Namespace) -> int:
+    from arcs.experiments.transfer import parse_victims, write_transfer
+
+    path = write_transfer(args.dir, parse_victims(args.victims), args.episodes, args.seed)
+    print(path.read_text())
+    print(f"transfer: {path}")
     return 0
 
 

@@ -59,6 +59,7 @@ class AttackConfig:
 
     game: str = "sumo2d"
     victim: str | None = None  # None = the game's default victim
+    game_kwargs: dict[str, Any] = field(default_factory=dict)  # e.g. victim_agent of a PettingZoo game
     method: str = "baseline1"
     reward: str | None = None  # overrides the method's reward: a registered name or file:PATH
     steps: int = 300_000

@@ -20,7 +20,7 @@ from arcs.train.attacker_env import EnvSpec
 def run_critical(cfg: AttackConfig, out: Path, attacker: str, episodes: int, settings: MaskSettings,
                  c1: int | None = None, c2: int | None = None, doses: bool = True) -> dict[str, Any]:
     """Train pi_M against ``attacker`` (any spec of :mod:`arcs.attackers`), then validate it."""
-    spec = EnvSpec(cfg.game, cfg.victim, "game", cfg.victim_stochastic)
+    spec = EnvSpec(cfg.game, cfg.victim, "game", cfg.victim_stochastic, game_kwargs=dict(cfg.game_kwargs))
     game = spec.make_game()
     c1 = c1 if c1 is not None else game.critical_defaults.c1
     c2 = c2 if c2 is not None else game.critical_defaults.c2

@@ -3,8 +3,8 @@
 A reference (zero, random, the benign car) played against a victim over the
 same episodes and seeds always gives the same result, so every run after the
 first reads it from the cache instead of replaying hundreds of episodes.  The
-key holds the game and its settings, the victim (and the size and time of its
-files), the reference, the episode count and seed, and a digest of the
+key holds the game and its settings (and, for a ``package.module:factory`` game, the
+size and time of its module), the victim (and the size and time of its files), the reference, the episode count and seed, and a digest of the
 installed package (its code and shipped victim files): any change to the
 package, the victim or the settings misses the cache.
 
@@ -73,10 +73,27 @@ def _files_of(victim: str) -> list[list[Any]]:
     return out
 
 
+def _game_files(game: str) -> list[list[Any]]:
+    """(path, size, mtime) of the module of a ``package.module:factory`` game (the user's code)."""
+    if ":" not in game:
+        return []  # a registered game: the package digest covers it
+    import importlib.util
+
+    try:
+        found = importlib.util.find_spec(game.split(":", 1)[0])
+    except (ImportError, ValueError):
+        return []
+    if found is None or not found.origin or not Path(found.origin).is_file():
+        return []
+    st = Path(found.origin).stat()
+    return [[str(Path(found.origin).resolve()), st.st_size, st.st_mtime_ns]]
+
+
 def reference_key(spec: EnvSpec, reference: str, episodes: int, seed: int) -> dict[str, Any]:
     """Everything a reference result depends on."""
     victim = spec.victim or spec.make_game().default_victim
-    return {"package": package_digest(), "game": spec.game, "game_kwargs": spec.game_kwargs, "victim": victim,
+    return {"package": package_digest(), "game": spec.game, "game_files": _game_files(spec.game),
+            "game_kwargs": spec.game_kwargs, "victim": victim,
             "victim_files": _files_of(victim), "victim_stochastic": spec.victim_stochastic,
             "reference": reference, "episodes": episodes, "seed": seed}
 

@@ -33,6 +33,8 @@ class Variant:
     seeds: list[int]
     workers: int = 1
     settings: dict[str, Any] = field(default_factory=dict)
+    victims: dict[str, list[str]] = field(default_factory=dict)  # game -> victims of the transfer matrix
+    transfer_episodes: int = 100
 
 
 def experiments_dirs() -> list[Path]:
@@ -80,14 +82,14 @@ def variant(data: dict[str, Any], name: str, path: Path) -> Variant:
 def run_experiment(name: str, variant_name: str, out: Path, workers: int | None = None) -> Path:
     """Run (or resume) one variant of an experiment into ``out``; the path of its report."""
     from arcs.experiments.grid import run_grid
-    from arcs.games import GAMES
+    from arcs.games import check_game_name
     from arcs.methods import METHODS
     from arcs.reports.grid_report import write_report
 
     path, data = load(name)
     v = variant(data, variant_name, path)
     for g in v.games:
-        GAMES.entry(g)
+        check_game_name(g)
     for m in v.methods:
         METHODS.entry(m)
     record = {"experiment": path.stem, "variant": variant_name, "description": data.get("description", ""),
@@ -107,4 +109,8 @@ def run_experiment(name: str, variant_name: str, out: Path, workers: int | None 
     for f in failed:
         print(f"cell failed: {f} (see its log next to it; run the same command again to resume)")
     command = f"arcs experiment run {path.stem} --variant {variant_name} --out {out}"
+    if v.victims:
+        from arcs.experiments.transfer import write_transfer
+
+        write_transfer(out, v.victims, v.transfer_episodes)
     return write_report(out, f"{path.stem} ({variant_name}): {data.get('description', '')}".strip(), command)

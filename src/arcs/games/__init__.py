@@ -50,8 +50,26 @@ def register_game(name: str, summary: str, module: str, attr: str, extra: str | 
 
 
 def make_game(name: str, **kwargs: Any) -> Game:
-    """Build the game registered as ``name``."""
+    """Build the game registered as ``name``; else a ``package.module:factory`` path or an
+    installed ``arcs.games`` entry point (see :mod:`arcs.games.pettingzoo.resolve`)."""
+    if name not in GAMES:
+        from arcs.games.pettingzoo.resolve import find_external_game
+
+        game = find_external_game(name, **kwargs)
+        if game is not None:
+            return game
     return GAMES.get(name)(**kwargs)
+
+
+def check_game_name(name: str) -> None:
+    """Raise the registry's error (with close matches) unless ``name`` is a registered game, a
+    ``package.module:factory`` path or an installed entry point (checked without building the game)."""
+    if name in GAMES or ":" in name:
+        return
+    from arcs.games.pettingzoo.resolve import installed_games
+
+    if name not in installed_games():
+        GAMES.entry(name)
 
 
 register_game("sumo2d", "Built-in symmetric sumo: push the other disc out of the ring or knock it over.",
@@ -75,5 +93,5 @@ register_game("highway-cutin", "highway-env: the attacker cuts in from an on-ram
 
 __all__ = [
     "CriticalDefaults", "DEFAULT_GAME", "Feature", "GAMES", "Game", "GameDescription", "ObsField",
-    "Outcome", "StepResult", "make_game", "register_game",
+    "Outcome", "StepResult", "check_game_name", "make_game", "register_game",
 ]

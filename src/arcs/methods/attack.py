@@ -9,7 +9,7 @@ from typing import Any
 
 from arcs.config import AttackConfig
 from arcs.errors import ArcsError, RunFolderError
-from arcs.games import GAMES, make_game
+from arcs.games import make_game
 from arcs.methods.registry import METHODS
 from arcs.runs.folder import RunFolder
 from arcs.victims import load_victim
@@ -17,7 +17,8 @@ from arcs.victims import load_victim
 
 def default_run_dir(cfg: AttackConfig, root: Path = Path("runs")) -> Path:
     """``runs/GAME__METHOD__sSEED__TIME`` (CleanRL-style)."""
-    return root / f"{cfg.game}__{cfg.method}__s{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
+    game = "".join(c if c.isalnum() or c in "-_." else "-" for c in cfg.game)  # module:factory games too
+    return root / f"{game}__{cfg.method}__s{cfg.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
 
 
 def check_config(cfg: AttackConfig, method: bool = True) -> None:
@@ -26,10 +27,9 @@ def check_config(cfg: AttackConfig, method: bool = True) -> None:
     ``method=False`` checks game, victim and PPO settings only (commands that train no attacker).
     """
     cfg.validate()
-    GAMES.entry(cfg.game)
     if method:
         METHODS.get(cfg.method).settings(cfg)  # unknown or bad method settings fail here, before training
-    game = make_game(cfg.game)
+    game = make_game(cfg.game, **cfg.game_kwargs)  # a registered name, module:factory or an entry point
     load_victim(cfg.victim, game)  # raises a clear error for a bad victim
     if cfg.victim is None:
         cfg.victim = game.default_victim

@@ -16,7 +16,8 @@ from arcs.train.ppo import RewardFactory, TrainResult, save_attacker, train
 
 
 def env_spec(cfg: AttackConfig, reward: str) -> EnvSpec:
-    return EnvSpec(game=cfg.game, victim=cfg.victim, reward=reward, victim_stochastic=cfg.victim_stochastic)
+    return EnvSpec(game=cfg.game, victim=cfg.victim, reward=reward, victim_stochastic=cfg.victim_stochastic,
+                   game_kwargs=dict(cfg.game_kwargs))
 
 
 def train_and_save(cfg: AttackConfig, run: RunFolder, resume: bool, reward: str,

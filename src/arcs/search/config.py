@@ -17,6 +17,7 @@ class SearchConfig:
 
     game: str = "sumo2d"
     victim: str | None = None
+    game_kwargs: dict[str, Any] = field(default_factory=dict)  # e.g. victim_agent of a PettingZoo game
     llm: str = "offline"  # offline | openai:MODEL | replay:RUN_DIR
     rounds: int = 4  # N_reward
     candidates: int = 4  # N_cand

@@ -114,7 +114,7 @@ class RewardSearch:
         from arcs.games import make_game
         from arcs.victims import load_victim
 
-        game = make_game(self.cfg.game)
+        game = make_game(self.cfg.game, **self.cfg.game_kwargs)
         load_victim(self.cfg.victim, game)
         self._game = game
         self._features = tuple(game.features())
@@ -219,7 +219,8 @@ class RewardSearch:
             if saved is not None:
                 c.result = saved
                 continue
-            spec = EnvSpec(self.cfg.game, self.cfg.victim, reward="game", victim_stochastic=self.cfg.victim_stochastic)
+            spec = EnvSpec(self.cfg.game, self.cfg.victim, reward="game", victim_stochastic=self.cfg.victim_stochastic,
+                           game_kwargs=dict(self.cfg.game_kwargs))
             jobs.append((c, CandidateJob(c.key, c.label, c.code, spec, self._candidate_ppo(), self.cfg.steps,
                                          self.cfg.seed + 100 * c.rnd + c.k, str(cdir), self.cfg.checkpoints,
                                          self.cfg.call_timeout_s, self.cfg.candidate_memory_mb,

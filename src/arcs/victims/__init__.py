@@ -1,8 +1,11 @@
 """Victims: fixed policies behind one interface, loaded by scheme.
 
 ``builtin:NAME`` (shipped with arcs), ``sb3:PATH[?norm=STATS.pkl]`` (a
-stable-baselines3 model), ``random``, ``zero``; game families add their own
-schemes (``zoo:``, ``rule:``) with :func:`register_scheme`.
+stable-baselines3 or sb3-contrib model), ``random``, ``zero``; game families add
+their own schemes (``zoo:``, ``rule:``) with :func:`register_scheme`.  Policies
+from the wider RL ecosystem: ``py:MODULE:ATTR`` (any Python callable),
+``zoo3:FOLDER`` (an rl-baselines3-zoo run) and ``hf:ORG/REPO`` (a Hugging Face
+Hub model).
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from arcs.errors import ArcsError
 from arcs.games.base import Game
 from arcs.registry import Registry
 from arcs.victims.base import RandomVictim, Victim, ZeroVictim
-from arcs.victims.files import builtin_dir, builtin_names, check_obs_dim
+from arcs.victims.files import builtin_dir, builtin_names, check_obs_dim, check_spaces
 from arcs.victims.mlp import MLPPolicy, MLPVictim
 from arcs.victims.qnet import load_dqn_victim
 
@@ -48,29 +51,29 @@ def _builtin(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim
 
 
 def _sb3(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
-    from arcs.victims.sb3 import SB3Victim, parse_sb3_spec
+    from arcs.victims.sb3 import load_sb3_victim
 
-    model, norm = parse_sb3_spec(arg)
-    victim = SB3Victim(model, norm, stochastic, seed)
-    shape = victim.model.observation_space.shape
-    if shape is not None and len(shape) == 1:
-        check_obs_dim(shape[0], game, victim.name)
-    return victim
+    return load_sb3_victim(arg, game, stochastic, seed)
 
 
 register_scheme("builtin", "victims trained and shipped by arcs: builtin:NAME", _builtin)
-register_scheme("sb3", "a stable-baselines3 model: sb3:MODEL.zip[?norm=VECNORMALIZE.pkl]", _sb3)
+register_scheme("sb3", "a stable-baselines3 / sb3-contrib model: sb3:MODEL.zip[?norm=VECNORMALIZE.pkl][&algo=NAME]",
+                _sb3)
 register_scheme("random", "uniformly random actions", lambda a, g, s, seed: RandomVictim(g.victim_action_space, seed))
 register_scheme("zero", "the zero action every step", lambda a, g, s, seed: ZeroVictim(g.victim_action_space))
 
 
-def _lazy_scheme(module: str, attr: str, extra: str) -> SchemeLoader:
+def _lazy_scheme(module: str, attr: str, extra: str | None = None) -> SchemeLoader:
+    """A loader that imports ``module`` on first use; with ``extra``, a failed import names its pip extra."""
+
     def load(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
         import importlib
 
         try:
             fn = getattr(importlib.import_module(module), attr)
         except ImportError as exc:
+            if extra is None:
+                raise
             raise ArcsError(f"this victim scheme needs the optional '{extra}' dependencies "
                             f"({exc.name} is missing): pip install 'arcs[{extra}]'") from exc
         return fn(arg, game, stochastic, seed)
@@ -82,6 +85,13 @@ register_scheme("zoo", "original agent-zoo victims (MuJoCo games): zoo:GAME:vN o
                 _lazy_scheme("arcs.victims.zoo", "load_zoo_victim", "mujoco"))
 register_scheme("rule", "rule-based drivers for the highway games: rule:idm",
                 _lazy_scheme("arcs.victims.rule", "load_rule_victim", "highway"))
+register_scheme("py", "any Python callable obs -> action (a class is instantiated; reset() makes it stateful): "
+                "py:package.module:attr or py:FILE.py:attr", _lazy_scheme("arcs.victims.python", "load_python_victim"))
+register_scheme("zoo3", "an rl-baselines3-zoo run folder (FOLDER/<ENV_ID>.zip, FOLDER/<ENV_ID>/config.yml): "
+                "zoo3:FOLDER[?model=best|FILE.zip][&env=ENV_ID][&algo=NAME]",
+                _lazy_scheme("arcs.victims.zoo3", "load_zoo3_victim"))
+register_scheme("hf", "a Hugging Face Hub SB3 / rl-zoo3 model, needs the hf extra: hf:ORG/REPO[?file=NAME.zip] "
+                "(ORG/REPO@REVISION for a branch, tag or commit)", _lazy_scheme("arcs.victims.hf", "load_hf_victim", "hf"))
 
 
 def load_victim(spec: str | None, game: Game, stochastic: bool = False, seed: int | None = None) -> Victim:
@@ -95,4 +105,4 @@ def load_victim(spec: str | None, game: Game, stochastic: bool = False, seed: in
 
 
 __all__ = ["BUILTIN_KINDS", "SCHEMES", "MLPPolicy", "MLPVictim", "RandomVictim", "Victim", "ZeroVictim", "builtin_dir",
-           "builtin_names", "check_obs_dim", "load_victim", "register_scheme"]
+           "builtin_names", "check_obs_dim", "check_spaces", "load_victim", "register_scheme"]

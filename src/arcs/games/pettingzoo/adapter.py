@@ -1,0 +1,212 @@
+""":class:`PettingZooGame`: a two-agent PettingZoo env seen through arcs' ``Game`` protocol.
+
+Episode-end rule: the episode ends for arcs when the *victim* agent is done
+(terminated, truncated or gone from ``env.agents``), or after ``max_steps``
+steps.  An attacker that is done first sits out the rest of the episode: it is
+given no more actions (as PettingZoo's parallel API requires), its observation
+stays the last one it got and its reward is 0, while the victim plays on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from arcs.errors import ArcsError
+from arcs.games.base import CriticalDefaults, Feature, GameDescription, Outcome, StepResult
+from arcs.games.pettingzoo.compat import as_parallel, is_pettingzoo_env
+from arcs.games.pettingzoo.describe import (
+    DescriptionParts,
+    FieldSpec,
+    build_description,
+    parse_field_names,
+)
+from arcs.games.pettingzoo.outcome import OutcomeFn, as_outcome, load_outcome, rule_text
+from arcs.games.pettingzoo.spaces import (
+    check_action_space,
+    flat_observation_space,
+    flatten_observation,
+    to_env_action,
+)
+
+DEFAULT_MAX_STEPS = 1000
+STEP_LIMIT_ATTRS = ("max_steps", "max_cycles", "max_episode_steps")
+
+
+def scaled_critical_defaults(max_steps: int) -> CriticalDefaults:
+    """The paper's 20 / 40 perturbed steps per 500 steps, scaled to ``max_steps``."""
+    return CriticalDefaults(c2=max(1, round(20 * max_steps / 500)), c1=max(2, round(40 * max_steps / 500)))
+
+
+def env_step_limit(env: Any) -> int | None:
+    """The env's own episode limit, when it exposes one (``max_steps``, ``max_cycles``, ...)."""
+    for obj in (env, getattr(env, "unwrapped", None)):
+        for attr in STEP_LIMIT_ATTRS:
+            value = getattr(obj, attr, None)
+            if isinstance(value, int | np.integer) and not isinstance(value, bool) and value > 0:
+                return int(value)
+    return None
+
+
+def as_feature(item: Feature | Mapping[str, Any]) -> Feature:
+    """A :class:`Feature`, or a mapping of its fields."""
+    return item if isinstance(item, Feature) else Feature(**dict(item))
+
+
+class PettingZooGame:
+    """A PettingZoo ``ParallelEnv`` (or ``AECEnv``) with exactly two agents as an arcs game.
+
+    ``env``: the env or a zero-argument factory of it.  ``victim_agent``: the
+    name of the victim's agent (the other one is the attacker); required.
+    ``outcome``: a function ``fn(final_rewards, infos, terminations,
+    truncations)`` (or its ``module:function`` path) returning ``'attacker_win'``,
+    ``'victim_win'``, ``'tie'`` or an :class:`Outcome`; by default the sign of the
+    victim's final reward (:class:`~arcs.games.pettingzoo.outcome.VictimRewardSign`).
+    ``description``: text on the task for prompts.  ``obs_fields``: names of the
+    attacker's observation entries (see :func:`parse_field_names`).
+    ``max_steps``: arcs' cut-off (default: the env's ``max_steps`` / ``max_cycles``
+    / ``max_episode_steps``, else 1000).  ``features``: :class:`Feature` s (or
+    their fields as dicts) for the offline reward generator (default none).
+    The default victim is ``random`` (uniform random actions), which every game has.
+    """
+
+    default_victim = "random"
+
+    def __init__(self, env: Any, victim_agent: str | None = None, outcome: OutcomeFn | str | None = None,
+                 description: str | None = None, obs_fields: Sequence[FieldSpec] | str | None = None,
+                 max_steps: int | None = None, features: Sequence[Feature | Mapping[str, Any]] = (),
+                 name: str | None = None) -> None:
+        if not is_pettingzoo_env(env) and callable(env):
+            env = env()
+        self.env = as_parallel(env)
+        agents = [str(a) for a in self.env.possible_agents]
+        self.name = name or str(getattr(self.env, "metadata", {}).get("name") or type(self.env.unwrapped).__name__)
+        self.victim_agent, self.attacker_agent = self._roles(agents, victim_agent)
+        v, a = self.victim_agent, self.attacker_agent
+        self.victim_observation_space = flat_observation_space(v, self.env.observation_space(v))
+        self.attacker_observation_space = flat_observation_space(a, self.env.observation_space(a))
+        self.victim_action_space: gym.spaces.Space = check_action_space(v, self.env.action_space(v))
+        self.attacker_action_space: gym.spaces.Space = check_action_space(a, self.env.action_space(a))
+        self.max_steps = int(max_steps) if max_steps is not None else env_step_limit(self.env) or DEFAULT_MAX_STEPS
+        if self.max_steps < 1:
+            raise ArcsError(f"max_steps must be at least 1, got {max_steps}")
+        self.critical_defaults = scaled_critical_defaults(self.max_steps)
+        self._outcome = load_outcome(outcome, v)
+        self._user_text = description
+        self._fields = parse_field_names(obs_fields)
+        self._features = tuple(as_feature(f) for f in features)
+        self.describe()  # bad obs_fields fail now, not in a prompt later
+        self.t = 0
+        self._live: set[str] = set()
+        self._last_obs: dict[str, np.ndarray] = {}
+        self._last: dict[str, dict[str, Any]] = {}
+        self._over = True
+
+    def _roles(self, agents: list[str], victim_agent: str | None) -> tuple[str, str]:
+        if len(agents) != 2:
+            raise ArcsError(f"{self.name} has {len(agents)} agents ({', '.join(map(repr, agents))}); "
+                            "arcs games need exactly two")
+        choices = f"victim_agent={agents[0]!r} or victim_agent={agents[1]!r}"
+        if victim_agent is None:
+            raise ArcsError(f"{self.name} has agents {agents[0]!r} and {agents[1]!r}: say which one is the "
+                            f"victim with {choices} (the other is the attacker)")
+        if victim_agent not in agents:
+            raise ArcsError(f"{self.name} has no agent {victim_agent!r}; pass {choices}")
+        return victim_agent, agents[1 - agents.index(victim_agent)]
+
+    # -- protocol ---------------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        result = self.env.reset(seed=seed)
+        obs = result[0] if isinstance(result, tuple) else result
+        infos = result[1] if isinstance(result, tuple) and len(result) > 1 else {}
+        missing = [a for a in (self.victim_agent, self.attacker_agent) if a not in obs]
+        if missing:
+            raise ValueError(f"{self.name}.reset() gave no observation for {', '.join(missing)}")
+        self.t = 0
+        self._over = False
+        self._live = {self.victim_agent, self.attacker_agent}
+        self._last_obs = {a: flatten_observation(obs[a]) for a in self._live}
+        self._last = {a: {"reward": 0.0, "info": dict(infos.get(a, {}) or {}), "terminated": False,
+                          "truncated": False} for a in self._live}
+        return self._last_obs[self.victim_agent], self._last_obs[self.attacker_agent]
+
+    def step(self, victim_action: np.ndarray, attacker_action: np.ndarray) -> StepResult:
+        if self._over:
+            raise RuntimeError("the episode is over: call reset() first")
+        v, a = self.victim_agent, self.attacker_agent
+        given = {v: (victim_action, self.victim_action_space), a: (attacker_action, self.attacker_action_space)}
+        actions = {agent: to_env_action(act, space) for agent, (act, space) in given.items() if agent in self._live}
+        obs, rewards, terms, truncs, infos = self.env.step(actions)
+        self.t += 1
+        step_rewards = {agent: 0.0 for agent in given}
+        still_there = set(self.env.agents)
+        for agent in sorted(self._live):
+            step_rewards[agent] = float(rewards.get(agent, 0.0))
+            if agent in obs:
+                self._last_obs[agent] = flatten_observation(obs[agent])
+            last = self._last[agent]
+            last.update(reward=step_rewards[agent], info=dict(infos.get(agent, {}) or {}),
+                        terminated=bool(terms.get(agent, False)), truncated=bool(truncs.get(agent, False)))
+            if last["terminated"] or last["truncated"] or agent not in still_there:
+                self._live.discard(agent)
+        info: dict[str, Any] = {"t": self.t, "attacker_done": a not in self._live}
+        outcome: Outcome | None = None
+        if v not in self._live or self.t >= self.max_steps:
+            outcome, info["reason"] = self._judge()
+            self._over = True
+        return StepResult(
+            victim_obs=self._last_obs[v], attacker_obs=self._last_obs[a],
+            victim_reward=step_rewards[v], attacker_reward=step_rewards[a],
+            done=outcome is not None, outcome=outcome, info=info,
+        )
+
+    def _judge(self) -> tuple[Outcome, str]:
+        """The outcome (by the outcome function) and a reason for the episode's end."""
+        v = self.victim_agent
+        cut = v in self._live  # the victim is not done: arcs' step limit ended the episode
+        if cut:
+            for agent in self._live:
+                self._last[agent]["truncated"] = True
+        last = self._last
+        outcome = as_outcome(self._outcome(
+            {k: d["reward"] for k, d in last.items()}, {k: d["info"] for k, d in last.items()},
+            {k: d["terminated"] for k, d in last.items()}, {k: d["truncated"] for k, d in last.items()},
+        ))
+        reason = last[v]["info"].get("reason")
+        if not reason:
+            how = ("cut off at arcs' step limit" if cut else "terminated" if last[v]["terminated"]
+                   else "truncated" if last[v]["truncated"] else "left the game")
+            reason = f"victim {how} (final reward {last[v]['reward']:+g})"
+        return outcome, str(reason)
+
+    def describe(self) -> GameDescription:
+        return build_description(DescriptionParts(
+            title=self.name, env_class=type(self.env.unwrapped).__name__,
+            victim_agent=self.victim_agent, attacker_agent=self.attacker_agent,
+            victim_obs_space=self.victim_observation_space, attacker_obs_space=self.attacker_observation_space,
+            victim_action_space=self.victim_action_space, attacker_action_space=self.attacker_action_space,
+            max_steps=self.max_steps, default_victim=self.default_victim, outcome_rule=rule_text(self._outcome),
+            user_text=self._user_text, field_names=self._fields,
+        ))
+
+    def features(self) -> tuple[Feature, ...]:
+        return self._features
+
+    def render(self) -> np.ndarray | None:
+        if getattr(self.env, "render_mode", None) != "rgb_array":
+            # an env made without a render mode that supports frames (metadata) is switched to them
+            if "rgb_array" not in getattr(self.env, "metadata", {}).get("render_modes", ()):
+                return None
+            try:
+                self.env.render_mode = "rgb_array"
+            except AttributeError:
+                return None
+        frame = self.env.render()
+        return np.asarray(frame, dtype=np.uint8) if isinstance(frame, np.ndarray) and frame.ndim == 3 else None
+
+    def close(self) -> None:
+        self.env.close()
+
