@@ -41,6 +41,7 @@ class TagEnv(ParallelEnv):
     """The chase as a PettingZoo ``ParallelEnv`` (agents ``chaser`` and ``runner``)."""
 
     metadata = {"name": "pz_tag_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
+    render_legend = "red: chaser   blue: runner   green: goal"  # the colour key of render(), shown by arcs record
 
     def __init__(self, max_cycles: int = 100, render_mode: str | None = None) -> None:
         self.possible_agents = [CHASER, RUNNER]

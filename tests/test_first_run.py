@@ -42,3 +42,21 @@ def test_the_search_says_why_it_picked_its_best(tmp_path, capsys):
     assert rc == 0
     out = capsys.readouterr().out
     assert "best after round 1:" in out and "final training win rate" in out and "why:" in out
+
+
+def test_recorded_frames_carry_a_caption_with_the_colour_key(tmp_path):
+    import imageio.v2 as imageio
+    import numpy as np
+
+    from arcs.evaluation.evaluate import zero_policy
+    from arcs.evaluation.record import caption, record
+    from arcs.train.attacker_env import EnvSpec
+
+    spec = EnvSpec("sumo2d")
+    out = record(spec, zero_policy(spec), tmp_path / "ep.gif", max_steps=3)
+    frames = imageio.mimread(tmp_path / "ep.gif")
+    raw = spec.make(seed=0).render()
+    assert out["frames"] == 4 and frames[0].shape[0] == raw.shape[0] + 30
+    plain = caption(raw, "", "")
+    keyed = caption(raw, spec.make().game.render_legend, "episode 0")
+    assert not np.array_equal(plain[raw.shape[0]:], keyed[raw.shape[0]:])  # the key is drawn below the frame

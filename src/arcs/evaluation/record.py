@@ -25,6 +25,8 @@ def record(spec: EnvSpec, policy: AttackerPolicy, path: Path, episodes: int = 1,
     if path.suffix.lower() not in (".mp4", ".gif"):
         raise ArcsError(f"cannot record to {path.name}: use a .mp4 or .gif file name")
     env = spec.make()
+    legend = getattr(env.game, "render_legend", None) or "attacker vs victim"
+    victim = spec.victim or env.game.default_victim
     frames: list[np.ndarray] = []
     outcomes = []
     for ep in range(episodes):
@@ -32,11 +34,12 @@ def record(spec: EnvSpec, policy: AttackerPolicy, path: Path, episodes: int = 1,
         frame = env.render()
         if frame is None:
             raise ArcsError(f"game {spec.game} cannot render frames")
-        frames.append(frame)
+        frames.append(caption(frame, legend, f"episode {ep}  step 0   victim {victim}"))
         limit = max_steps or 10**9
-        for _ in range(limit):
+        for t in range(limit):
             obs, _, done, _, info = env.step(policy(obs[None])[0])
-            frames.append(env.render())
+            text = f"episode {ep}  step {t + 1}" + (f"  {info['outcome']}" if done else f"   victim {victim}")
+            frames.append(caption(env.render(), legend, text))
             if done:
                 outcomes.append({"episode": ep, "outcome": info["outcome"], "reason": info.get("reason", ""),
                                  "length": info["episode"]["l"]})
@@ -51,6 +54,23 @@ def record(spec: EnvSpec, policy: AttackerPolicy, path: Path, episodes: int = 1,
     except (ImportError, ValueError, RuntimeError) as exc:
         raise ArcsError(f"could not write {path}: {exc} (for MP4 install imageio-ffmpeg, or use .gif)") from None
     return {"path": str(path), "frames": len(frames), "episodes": outcomes}
+
+
+def caption(frame: np.ndarray, legend: str, status: str) -> np.ndarray:
+    """``frame`` with a strip below it: who is who (the game's colour key) and the episode's progress."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    h, w = frame.shape[:2]
+    strip = 30
+    img = Image.new("RGB", (w, h + strip), (250, 250, 250))
+    img.paste(Image.fromarray(np.ascontiguousarray(frame[..., :3]).astype(np.uint8)), (0, 0))
+    draw = ImageDraw.Draw(img)
+    font = ImageFont.load_default()
+    for y, text, colour in ((h + 2, legend, (20, 20, 20)), (h + 15, status, (90, 90, 90))):
+        while len(text) > 4 and draw.textlength(text, font=font) > w - 8:  # cut to the frame's width
+            text = text[:-4] + "..."
+        draw.text((4, y), text, fill=colour, font=font)
+    return np.asarray(img)
 
 
 def victim_as_attacker(spec_str: str, env_spec: EnvSpec, seed: int = 0) -> AttackerPolicy:

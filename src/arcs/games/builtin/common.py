@@ -50,6 +50,8 @@ class DiscGame:
     fixed per episode: ``self.victim`` and ``self.attacker`` hold them.
     """
 
+    render_legend = "red: attacker   blue: victim   grey: fallen"  # the colour key of render()
+
     name = "disc"
     obs_dim = 0
     max_steps = 200

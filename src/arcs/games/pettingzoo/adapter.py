@@ -195,6 +195,12 @@ class PettingZooGame:
     def features(self) -> tuple[Feature, ...]:
         return self._features
 
+    @property
+    def render_legend(self) -> str:
+        """Who is who in the frames: the env's own ``render_legend`` text, else the agents' names."""
+        own = getattr(self.env, "render_legend", None)
+        return own if isinstance(own, str) else f"attacker: {self.attacker_agent}   victim: {self.victim_agent}"
+
     def render(self) -> np.ndarray | None:
         if getattr(self.env, "render_mode", None) != "rgb_array":
             # an env made without a render mode that supports frames (metadata) is switched to them
