@@ -90,6 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--stochastic-victim", action="store_true", help="sample the victim's actions")
     a.add_argument("--time-limit", type=_seconds, help="wall-clock budget of the run in seconds; past it the "
                                                        "run stops and fails with the reason")
+    a.add_argument("--track", action="store_true", help="also log the run to Weights & Biases (WANDB_MODE=offline "
+                                                       "keeps it on disk); needs the track extra")
     a.add_argument("--unsafe-in-process", action="store_true",
                    help="run generated reward code without the OS sandbox (only where the machine has none; "
                         "the run's report says so)")
@@ -247,7 +249,8 @@ def cmd_attack(args: argparse.Namespace) -> int:
 
         if args.resume and args.out is not None and RunFolder(args.out).finished():
             print(f"{args.out} is already finished; its results:")
-        folder, summary = run_attack(cfg, args.out, resume=args.resume, time_limit_s=args.time_limit)
+        folder, summary = run_attack(cfg, args.out, resume=args.resume, time_limit_s=args.time_limit,
+                                     track=args.track)
     print_summary(summary)
     if args.unsafe_in_process:
         print(f"warning: {UNSAFE_NOTE}")

@@ -37,7 +37,7 @@ def check_config(cfg: AttackConfig, method: bool = True) -> None:
 
 
 def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
-               time_limit_s: float | None = None) -> tuple[RunFolder, dict[str, Any]]:
+               time_limit_s: float | None = None, track: bool = False) -> tuple[RunFolder, dict[str, Any]]:
     """Train (or resume) an attacker with ``cfg.method`` and evaluate it; returns the folder and summary.
 
     ``time_limit_s`` is the run's wall-clock budget: past it training stops and the run
@@ -64,7 +64,9 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
     if in_process_allowed():
         folder.write("reward_sandbox.json", {"mode": "in-process", "note": UNSAFE_NOTE})
     try:
-        with time_limit(time_limit_s):
+        from arcs.runs.tracking import tracking
+
+        with time_limit(time_limit_s), tracking(track, folder, cfg.to_dict()):
             summary = method.run(cfg, folder, resume)
     except KeyboardInterrupt:
         folder.set_status("interrupted")
