@@ -27,8 +27,8 @@ class Executor(Protocol):
 
     name: str
 
-    def run(self, jobs: list[CandidateJob], timeout_s: float) -> list[dict[str, Any]]:
-        """The verdicts of ``jobs``, in order."""
+    def run(self, jobs: list[CandidateJob], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
+        """The verdicts of ``jobs``, in order; ``on_done(job, verdict)`` as each one finishes."""
         ...
 
     def close(self) -> None:
@@ -42,6 +42,7 @@ def _entry(job: CandidateJob) -> None:
         write_json(job.result_path, failed_result(job, f"{job.label}: worker failed: {type(exc).__name__}: {exc}"))
 
 
+OnDone = Callable[[CandidateJob, dict[str, Any]], None]
 KILL_GRACE_S = 30.0  # a candidate stops itself at its budget; the executor kills it this much later
 
 
@@ -54,7 +55,7 @@ class LocalExecutor:
         self.workers = max(1, int(workers))
         self.poll_s = poll_s
 
-    def run(self, jobs: list[CandidateJob], timeout_s: float) -> list[dict[str, Any]]:
+    def run(self, jobs: list[CandidateJob], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
         ctx = mp.get_context("spawn")
         pending = list(jobs)
         running: dict[str, tuple[Any, CandidateJob, float]] = {}
@@ -73,6 +74,8 @@ class LocalExecutor:
                         p.join()
                         done[key] = _read_verdict(job, p.exitcode, time.time() - t0)
                         del running[key]
+                        if on_done is not None:
+                            on_done(job, done[key])
                     elif time.time() - t0 > timeout_s + KILL_GRACE_S:
                         p.kill()
                         p.join(10)
@@ -81,6 +84,8 @@ class LocalExecutor:
                         write_json(job.result_path, res)
                         done[key] = res
                         del running[key]
+                        if on_done is not None:
+                            on_done(job, res)
                 time.sleep(self.poll_s)
         finally:
             for p, _, _ in running.values():  # interrupted: stop our own children
@@ -135,7 +140,7 @@ class RayExecutor:
             self._started = True
         self._remote = ray.remote(num_cpus=1, max_retries=0)(_ray_entry)
 
-    def run(self, jobs: list[CandidateJob], timeout_s: float) -> list[dict[str, Any]]:
+    def run(self, jobs: list[CandidateJob], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
         ray = self.ray
         for job in jobs:
             Path(job.folder).mkdir(parents=True, exist_ok=True)
@@ -159,6 +164,8 @@ class RayExecutor:
                     write_json(job.result_path, res)  # the worker may be on another machine
                     results[key] = res
                     del waiting[key]
+                    if on_done is not None:
+                        on_done(job, res)
         for key, ref in waiting.items():
             ray.cancel(ref, force=True)
             job = next(j for j in jobs if j.key == key)
@@ -166,6 +173,8 @@ class RayExecutor:
                                      "and was cancelled")
             write_json(job.result_path, res)
             results[key] = res
+            if on_done is not None:
+                on_done(job, res)
         return [results[j.key] for j in jobs]
 
     def close(self) -> None:

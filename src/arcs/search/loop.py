@@ -229,17 +229,35 @@ class RewardSearch:
         if jobs:
             self.log(f"  training {len(jobs)} candidate(s) for {self.cfg.steps} steps each "
                      f"({self.executor.name}, {self.cfg.workers} worker(s))")
-            results = self.executor.run([j for _, j in jobs], self.cfg.candidate_timeout_s)
+            by_key = {j.key: c for c, j in jobs}
+            logged: set[str] = set()
+
+            def done(job: Any, res: dict[str, Any]) -> None:  # a line per candidate as it finishes
+                self._report(by_key[job.key], res)
+                logged.add(job.key)
+
+            import inspect
+
+            run = self.executor.run
+            takes = "on_done" in inspect.signature(run).parameters  # executors written before it report at the end
+            results = run([j for _, j in jobs], self.cfg.candidate_timeout_s, **({"on_done": done} if takes else {}))
             for (c, _), res in zip(jobs, results, strict=True):
                 c.result = res
+        else:
+            logged = set()
         for c in cands:
-            if c.result is not None:
-                cdir = self.folder.candidate_dir(c.rnd, c.k)
-                if not (cdir / "feedback.md").is_file():
-                    self.folder.write(cdir / "feedback.md", as_markdown(c.result["feedback"]))
-                wr = final_win_rate(c.result["feedback"])
-                state = "ok" if c.result["status"] == "ok" else f"failed: {c.result['error']}"
-                self.log(f"  {c.label}: {state}; final win rate {wr if wr is None else round(wr, 3)}")
+            if c.result is not None and c.key not in logged:
+                self._report(c, c.result)  # resumed: trained before
+
+    def _report(self, c: _Candidate, res: dict[str, Any]) -> None:
+        """Keep a finished candidate's feedback and say how it did."""
+        cdir = self.folder.candidate_dir(c.rnd, c.k)
+        if not (cdir / "feedback.md").is_file():
+            self.folder.write(cdir / "feedback.md", as_markdown(res["feedback"]))
+        wr = final_win_rate(res["feedback"])
+        state = "ok" if res["status"] == "ok" else f"failed: {res['error']}"
+        self.log(f"  {c.label}: {state}; final win rate {wr if wr is None else round(wr, 3)} "
+                 f"({res.get('wall_s', 0):.0f} s)")
 
     # -- evaluation ----------------------------------------------------------------------------------
     def _candidate_ppo(self) -> Any:
