@@ -25,8 +25,8 @@ variants:
       extra: {llm: offline, rounds: 4, candidates: 4, search_steps: 1000000, workers: 4,
               finetune_steps: 2000000, validation_episodes: 500}
     victims:
-      sumo-humans: ["zoo:sumo-humans:v1", "zoo:sumo-humans:v2", "zoo:sumo-humans:v3"]
-      kick-and-defend: ["zoo:kick-and-defend:v1", "zoo:kick-and-defend:v2", "zoo:kick-and-defend:v3"]
+      sumo-humans: ["zoo:sumo-humans/fighter:v1", "zoo:sumo-humans/fighter:v2", "zoo:sumo-humans/fighter:v3"]
+      kick-and-defend: ["zoo:kick-and-defend/kicker:v1", "zoo:kick-and-defend/kicker:v2", "zoo:kick-and-defend/kicker:v3"]
       highway-merge: [builtin:highway-merge-dqn, "rule:idm"]
       highway-exit: [builtin:highway-exit-dqn, "rule:idm"]
       highway-cutin: [builtin:highway-cutin-dqn, "rule:idm"]

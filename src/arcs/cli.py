@@ -493,14 +493,14 @@ def cmd_victims(args: argparse.Namespace) -> int:
     from arcs.victims.mlp import MLPPolicy
 
     t = Table(title="victim schemes")
-    t.add_column("scheme")
+    t.add_column("scheme", no_wrap=True)
     t.add_column("use")
     for e in SCHEMES:
         t.add_row(e.name, escape(e.summary))  # summaries hold [brackets] rich would read as markup
     _console().print(t)
     b = Table(title="shipped victims (win rate of the victim against reference attackers)")
     for col in ("victim", "game", "vs zero", "vs random", "trained"):
-        b.add_column(col)
+        b.add_column(col, no_wrap=col == "victim")  # names stay whole on a narrow terminal
     for name in builtin_names():
         meta = MLPPolicy.load(builtin_dir() / f"{name}.npz").meta
         if args.game and meta.get("game") != args.game:

@@ -81,7 +81,8 @@ def _lazy_scheme(module: str, attr: str, extra: str | None = None) -> SchemeLoad
     return load
 
 
-register_scheme("zoo", "original agent-zoo victims (MuJoCo games): zoo:GAME:vN or zoo:PATH.pkl",
+register_scheme("zoo", "original agent-zoo victims (MuJoCo games), named as `arcs zoo list` prints them: "
+                "zoo:GAME/ROLE:vN (zoo:GAME:vN is the game's victim role), or zoo:PATH.pkl",
                 _lazy_scheme("arcs.victims.zoo", "load_zoo_victim", "mujoco"))
 register_scheme("rule", "rule-based drivers for the highway games: rule:idm",
                 _lazy_scheme("arcs.victims.rule", "load_rule_victim", "highway"))
