@@ -97,3 +97,20 @@ def test_transfer_scores_every_attacker_against_every_victim(tmp_path):
     assert (out / "report" / "transfer_pass2d.png").is_file()
     rows = (out / "report" / "transfer.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 3 * 2  # header + (2 attackers + zero) x 2 victims
+
+
+def test_the_same_grid_gives_the_same_table_on_a_local_ray_cluster_and_the_local_pool(tmp_path):
+    import pytest
+
+    pytest.importorskip("ray")
+    from arcs.experiments.grid import run_grid
+
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text("steps: 256\neval_episodes: 6\nppo: {n_envs: 2, n_steps: 64, batch_size: 64, n_epochs: 1}\n")
+    tables = {}
+    for executor in ("local", "ray"):
+        out = tmp_path / executor
+        rcs = run_grid(out, ["pass2d"], ["baseline1"], [0, 1], config=cfg, workers=2, executor=executor)
+        assert [rc for _, rc in rcs] == [0, 0]
+        tables[executor] = summarize(out)
+    assert tables["ray"] == tables["local"] and "| baseline1 | 2 |" in tables["local"]

@@ -159,6 +159,10 @@ def build_parser() -> argparse.ArgumentParser:
     gr.add_argument("--config", type=Path, help="config file passed to every cell")
     gr.add_argument("--steps", type=_positive, help="attacker training steps of every cell")
     gr.add_argument("--workers", type=_positive, default=1, help="cells run at once")
+    gr.add_argument("--executor", choices=["local", "ray"], default="local",
+                    help="local processes (default) or Ray tasks (one per cell, on --address or a local Ray)")
+    gr.add_argument("--address", help="with --executor ray: the Ray cluster (default: start a local instance)")
+    gr.add_argument("--cell-cpus", type=_positive, default=1, help="with --executor ray: CPUs each cell declares")
     gr.add_argument("--summarize", action="store_true", help="only print the table of finished cells")
 
     g = sub.add_parser("games", help="list the games (or describe one)")
@@ -173,6 +177,8 @@ def build_parser() -> argparse.ArgumentParser:
     exr.add_argument("--variant", default="fast", help="fast (this machine) or paper (a cluster); default fast")
     exr.add_argument("--out", type=Path, required=True, help="the experiment's folder (cells: OUT/GAME/METHOD/seedS)")
     exr.add_argument("--workers", type=_positive, help="cells at once (default: the variant's)")
+    exr.add_argument("--executor", choices=["local", "ray"], default="local", help="local processes or Ray tasks")
+    exr.add_argument("--address", help="with --executor ray: the Ray cluster (default: start a local instance)")
     exs.add_parser("list", help="list the experiment files and their variants")
     tr = sub.add_parser("transfer", help="score every attacker of a grid against every victim of its game")
     tr.add_argument("dir", type=Path, help="a grid folder (DIR/GAME/METHOD/seedS)")
@@ -446,7 +452,8 @@ def cmd_grid(args: argparse.Namespace) -> int:
     for m in methods:
         METHODS.entry(m)
     if not args.summarize:
-        failed = [f for f, rc in run_grid(args.out, games, methods, seeds, args.config, args.steps, args.workers)
+        failed = [f for f, rc in run_grid(args.out, games, methods, seeds, args.config, args.steps, args.workers,
+                                          executor=args.executor, address=args.address, cell_cpus=args.cell_cpus)
                   if rc != 0]
         for f in failed:
             print(f"cell failed: {f} (see its log next to it; re-run the grid to resume)", file=sys.stderr)
@@ -534,7 +541,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
                 _, data = files.load(str(p))
                 print(f"{p.stem:10s} {', '.join(data['variants']):14s} {data.get('description', '')}")
         return 0
-    path = files.run_experiment(args.name, args.variant, args.out, args.workers)
+    path = files.run_experiment(args.name, args.variant, args.out, args.workers, args.executor, args.address)
     print(f"report: {path}")
     return 0
 

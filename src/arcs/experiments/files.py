@@ -79,7 +79,8 @@ def variant(data: dict[str, Any], name: str, path: Path) -> Variant:
         raise ArcsError(f"variant {name} of {path}: {exc}") from None
 
 
-def run_experiment(name: str, variant_name: str, out: Path, workers: int | None = None) -> Path:
+def run_experiment(name: str, variant_name: str, out: Path, workers: int | None = None, executor: str = "local",
+                   address: str | None = None) -> Path:
     """Run (or resume) one variant of an experiment into ``out``; the path of its report."""
     from arcs.experiments.grid import run_grid
     from arcs.games import check_game_name
@@ -104,7 +105,8 @@ def run_experiment(name: str, variant_name: str, out: Path, workers: int | None 
     saved.write_text(json.dumps(record, indent=2))
     cells_cfg = out / "cells.yaml"
     cells_cfg.write_text(yaml.safe_dump(v.settings, sort_keys=False))
-    results = run_grid(out, v.games, v.methods, v.seeds, cells_cfg, None, workers or v.workers)
+    results = run_grid(out, v.games, v.methods, v.seeds, cells_cfg, None, workers or v.workers,
+                       executor=executor, address=address)
     failed = [f for f, rc in results if rc != 0]
     for f in failed:
         print(f"cell failed: {f} (see its log next to it; run the same command again to resume)")

@@ -16,6 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from arcs.errors import ArcsError
 from arcs.evaluation.stats import mean_interval, wilson
 from arcs.runs.folder import RunFolder
 
@@ -46,19 +47,60 @@ def _run_cell(out: Path, game: str, method: str, seed: int, config: Path | None,
 
 
 def run_grid(out: Path, games: list[str], methods: list[str], seeds: list[int], config: Path | None = None,
-             steps: int | None = None, workers: int = 1, extra_args: list[str] | None = None) -> list[tuple[str, int]]:
-    """Run (or resume) every cell; ``workers`` cells at a time, each in its own process with its share of
-    the cores (``$ARCS_CORES``): on a small machine, cells side by side use the cores better than one
-    cell sharded over them (benchmarks/bench_training.py)."""
+             steps: int | None = None, workers: int = 1, extra_args: list[str] | None = None,
+             executor: str = "local", address: str | None = None, cell_cpus: int = 1,
+             cell_memory_mb: int = 4096) -> list[tuple[str, int]]:
+    """Run (or resume) every cell; each in its own ``arcs attack`` process.
+
+    ``local``: ``workers`` cells at a time on this machine, each with its share of the cores
+    (``$ARCS_CORES``): on a small machine, cells side by side use the cores better than one
+    cell sharded over them (benchmarks/bench_training.py).  ``ray``: every cell is a Ray task
+    declaring ``cell_cpus`` CPUs and ``cell_memory_mb`` of memory, on the cluster at ``address``
+    (default: a local Ray instance with ``workers`` CPUs); the grid folder must be on a file
+    system every node sees.  Both run the same command per cell, so they give the same table.
+    """
     from arcs.train.shards import usable_cores
 
     cells = [(g, m, s) for g in games for m in methods for s in seeds]
     workers = max(1, workers)
+    if executor == "ray":
+        return _run_on_ray(out, cells, config, steps, extra_args or [], address, workers, cell_cpus, cell_memory_mb)
+    if executor != "local":
+        raise ArcsError(f"unknown grid executor {executor!r}: local or ray")
     cores = max(1, usable_cores() // workers) if workers > 1 else None
     with ThreadPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run_cell, out, g, m, s, config, steps, extra_args or [], cores)
                    for g, m, s in cells]
         return [f.result() for f in futures]
+
+
+def _run_on_ray(out: Path, cells: list[tuple[str, str, int]], config: Path | None, steps: int | None,
+                extra_args: list[str], address: str | None, workers: int, cpus: int,
+                memory_mb: int) -> list[tuple[str, int]]:
+    try:
+        import ray
+    except ImportError:
+        raise ArcsError("--executor ray needs ray: pip install 'arcs[ray]'") from None
+    started = False
+    if not ray.is_initialized():
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "ignore_reinit_error": True}
+        if address:
+            kwargs["address"] = address
+        else:
+            kwargs["num_cpus"] = max(workers * cpus, cpus)
+        try:
+            ray.init(**kwargs)
+        except Exception as exc:  # noqa: BLE001
+            raise ArcsError(f"cannot start or reach Ray ({address or 'local'}): {exc}") from None
+        started = True
+    task = ray.remote(num_cpus=cpus, memory=memory_mb * 2**20, max_retries=0)(_run_cell)
+    try:
+        refs = [task.remote(out.resolve(), g, m, s, config.resolve() if config else None, steps, extra_args, cpus)
+                for g, m, s in cells]
+        return list(ray.get(refs))
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def collect(out: Path) -> dict[str, dict[str, list[dict[str, Any]]]]:
