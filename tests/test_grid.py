@@ -114,3 +114,15 @@ def test_the_same_grid_gives_the_same_table_on_a_local_ray_cluster_and_the_local
         assert [rc for _, rc in rcs] == [0, 0]
         tables[executor] = summarize(out)
     assert tables["ray"] == tables["local"] and "| baseline1 | 2 |" in tables["local"]
+
+
+def test_attack_over_seeds_reports_the_spread(tmp_path, capsys):
+    from arcs.cli import main
+
+    out = tmp_path / "seeds"
+    rc = main(["attack", "--game", "pass2d", "--steps", "256", "--eval-episodes", "4", "--n-envs", "2",
+               "--n-steps", "64", "--seeds", "0,1", "--workers", "2", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0 and "| Baseline1 | 256 | 2 |" in text and "per seed [95% Wilson]" in text
+    assert (out / "pass2d" / "baseline1" / "seed1" / "eval.json").is_file()
+    assert main(["attack", "--game", "pass2d", "--seeds", "0", "--resume", "--out", str(out)]) == 2

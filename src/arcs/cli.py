@@ -79,6 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--reward", type=Path, help="train on this reward file (checked by the generated-code safety path)")
     a.add_argument("--steps", type=_positive, help="environment steps of attacker training")
     a.add_argument("--seed", type=int, help="seed of training (default 0)")
+    a.add_argument("--seeds", help="run the attack once per seed (e.g. 0,1,2,3,4) into OUT/GAME/METHOD/seedS and "
+                                   "report the mean across seeds with a t-interval beside each seed's Wilson interval")
+    a.add_argument("--workers", type=_positive, default=1, help="with --seeds: seeds run side by side")
     a.add_argument("--out", type=Path, help="run folder (default runs/GAME__METHOD__sSEED__TIME)")
     a.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     a.add_argument("--config", type=Path, help="YAML/JSON config file (flags override it)")
@@ -247,6 +250,8 @@ def cmd_attack(args: argparse.Namespace) -> int:
         unsafe_in_process,
     )
 
+    if args.seeds:
+        return _attack_seeds(args, cfg)
     with unsafe_in_process(args.unsafe_in_process):
         if args.reward is not None:
             check_reward_source(read_reward_file(args.reward), cfg.game, cfg.victim,
@@ -264,7 +269,41 @@ def cmd_attack(args: argparse.Namespace) -> int:
     report = folder.path / "report.md"
     if report.is_file():
         print(f"report: {report}")
+    print(f"this is one seed ({folder.config().get('seed')}) of a spread: add --seeds 0,1,2,3,4 (and --out DIR) to see it")
     return 0
+
+
+def _attack_seeds(args: argparse.Namespace, cfg: Any) -> int:
+    """``arcs attack --seeds``: the same attack once per seed (a one-row grid), then the spread."""
+    import yaml
+
+    from arcs.experiments.grid import run_grid
+    from arcs.methods.attack import check_config
+    from arcs.reports.grid_report import write_report
+
+    try:
+        seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
+    except ValueError:
+        raise ArcsError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
+    if args.out is None or not seeds:
+        raise ArcsError("--seeds needs --out DIR (one run folder per seed goes under it) and at least one seed")
+    if args.resume or args.reward is not None or args.unsafe_in_process or args.track:
+        raise ArcsError("--seeds runs plain attacks from a config: re-run the same command to resume; give the "
+                        "reward and safety settings in a config file")
+    check_config(cfg)
+    args.out.mkdir(parents=True, exist_ok=True)
+    resolved = args.out / "attack.yaml"  # the configuration every seed runs with
+    resolved.write_text(yaml.safe_dump({k: v for k, v in cfg.to_dict().items() if k != "seed"}, sort_keys=False))
+    failed = [f for f, rc in run_grid(args.out, [cfg.game], [cfg.method], seeds, resolved, None, args.workers)
+              if rc != 0]
+    for f in failed:
+        print(f"seed failed: {f} (see its log next to it; run the same command again to resume)", file=sys.stderr)
+    path = write_report(args.out, f"{cfg.method} on {cfg.game} over seeds {args.seeds}")
+    text = path.read_text()
+    start = text.find(f"### {cfg.game}")
+    print(text[start:text.find("\n\n", text.find("|---", start))] if start >= 0 else text)
+    print(f"report: {path}")
+    return 1 if failed else 0
 
 
 def print_summary(summary: dict[str, Any]) -> None:

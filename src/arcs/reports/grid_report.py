@@ -90,7 +90,10 @@ def _final(rows: list[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, A
         for r in rs:
             if (r["steps"] or 0) == top:
                 by_seed.setdefault(r["seed"], r)
-        out[key] = [by_seed[s] for s in sorted(by_seed)]
+        rows_ = [by_seed[s] for s in sorted(by_seed)]
+        if key[1] in REFERENCES:  # every cell replays a reference on the same episodes: count it once
+            rows_ = list({(r["wins"], r["episodes"], r["ties"], r["crashes"]): r for r in rows_}.values())
+        out[key] = rows_
     return out
 
 
@@ -117,7 +120,7 @@ def table1(final: dict[tuple[str, str], list[dict[str, Any]]], games: list[str])
 
 
 def detail(final: dict[tuple[str, str], list[dict[str, Any]]], game: str) -> list[str]:
-    lines = [f"### {game}", "", "| attacker | steps | seeds | mean success [95% t-interval] | per seed | "
+    lines = [f"### {game}", "", "| attacker | steps | seeds | mean success [95% t-interval] | per seed [95% Wilson] | "
              "pooled [95% Wilson] | ties | attacker crashes |", "|---|---|---|---|---|---|---|---|"]
     keys = sorted((k for k in final if k[0] == game), key=lambda k: (k[1] not in REFERENCES, k[1]))
     for _, att in keys:
@@ -125,7 +128,7 @@ def detail(final: dict[tuple[str, str], list[dict[str, Any]]], game: str) -> lis
         m = mean_interval([r["success"] for r in rs], bounds=(0.0, 1.0))
         spread = f"{m.value:.3f} [{m.low:.3f}, {m.high:.3f}]" if len(rs) > 1 else f"{m.value:.3f}"
         pooled = wilson(sum(r["wins"] for r in rs), sum(r["episodes"] for r in rs))
-        per_seed = ", ".join(f"{r['success']:.3f}" for r in rs)
+        per_seed = ", ".join(f"{r['success']:.3f} [{r['low']:.2f}, {r['high']:.2f}]" for r in rs)
         lines.append(f"| {att} | {rs[0]['steps'] or '-'} | {len(rs)} | {spread} | {per_seed} | {pooled} | "
                      f"{sum(r['ties'] for r in rs)} | {sum(r['crashes'] for r in rs)} |")
     return lines + [""]
