@@ -59,3 +59,23 @@ def test_version_and_python_dash_m():
 
     out = subprocess.run([sys.executable, "-m", "arcs", "--version"], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == f"arcs {arcs.__version__}"
+
+
+def test_per_game_method_defaults_sit_between_the_typed_defaults_and_the_users_settings(tmp_path, monkeypatch,
+                                                                                       capsys):
+    import json
+
+    from arcs.cli import main
+
+    tiny = ["--steps", "256", "--eval-episodes", "4", "--n-envs", "2", "--batch-size", "64", "--n-epochs", "1"]
+    assert main(["attack", "--game", "pass2d", "--out", str(tmp_path / "a"), *tiny]) == 0
+    assert "defaults: " in capsys.readouterr().out
+    assert json.loads((tmp_path / "a" / "config.json").read_text())["ppo"]["n_steps"] == 512  # baseline1.yaml
+    assert main(["attack", "--game", "pass2d", "--out", str(tmp_path / "b"), "--set", "ppo.n_steps=128", *tiny]) == 0
+    assert json.loads((tmp_path / "b" / "config.json").read_text())["ppo"]["n_steps"] == 128  # --set wins
+    own = tmp_path / "hp"
+    own.mkdir()
+    (own / "baseline1.yaml").write_text("pass2d:\n  ppo: {n_steps: 64}\n  eval_episode: 3\n")  # a typo
+    monkeypatch.setenv("ARCS_HYPERPARAMS", str(own))
+    assert main(["attack", "--game", "pass2d", "--out", str(tmp_path / "c"), *tiny]) == 2
+    assert "eval_episode" in capsys.readouterr().err

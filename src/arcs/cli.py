@@ -217,10 +217,16 @@ def _apply_ppo_flags(args: argparse.Namespace, cfg: Any) -> None:
 @subcommand("attack")
 def cmd_attack(args: argparse.Namespace) -> int:
     from arcs.config import AttackConfig, load_config_file
+    from arcs.games import DEFAULT_GAME
     from arcs.methods.attack import run_attack
+    from arcs.methods.hyperparams import defaults_for, merge
 
     base = load_config_file(args.config) if args.config else {}
-    cfg = AttackConfig.from_dict(base)
+    method = args.method or base.get("method") or ("baseline1" if args.reward else AttackConfig.method)
+    tuned, source = defaults_for(method, args.game or base.get("game") or DEFAULT_GAME)
+    if source and not args.resume:
+        print(f"defaults: {source} (then --config, flags and --set)")
+    cfg = AttackConfig.from_dict(merge(tuned, base))
     for flag, attr in (("game", "game"), ("victim", "victim"), ("method", "method"), ("steps", "steps"),
                        ("seed", "seed"), ("eval_episodes", "eval_episodes"),
                        ("checkpoint_every", "checkpoint_every")):
