@@ -199,8 +199,8 @@ def plot_curves(grid: list[dict[str, Any]], game: str, path: Path) -> bool:
     for c in grid:
         if c["game"] == game:
             for label, pts in _curve_rows(c).items():
-                if pts:
-                    per.setdefault(label, []).append(pts)
+                if pts:  # a cell still training shows its curve so far, labelled as such
+                    per.setdefault(label if c["finished"] else f"{label}, unfinished", []).append(pts)
     if not per:
         return False
     fig, ax = plt.subplots(figsize=(7, 4))
