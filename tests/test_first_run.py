@@ -60,3 +60,16 @@ def test_recorded_frames_carry_a_caption_with_the_colour_key(tmp_path):
     plain = caption(raw, "", "")
     keyed = caption(raw, spec.make().game.render_legend, "episode 0")
     assert not np.array_equal(plain[raw.shape[0]:], keyed[raw.shape[0]:])  # the key is drawn below the frame
+
+
+def test_long_phases_show_a_progress_bar_on_a_terminal(monkeypatch, capsys):
+    import sys
+
+    from arcs.evaluation.parallel import ReferenceRecipe, evaluate_chunked
+    from arcs.train.attacker_env import EnvSpec
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    spec = EnvSpec("pass2d")
+    res = evaluate_chunked(spec, ReferenceRecipe("zero", spec), 60, 0, workers=1)
+    assert res.episodes == 60
+    assert "evaluating on pass2d" in capsys.readouterr().err  # the bar was drawn on stderr

@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from arcs.config import PPOConfig
@@ -310,6 +310,10 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, duals: DualState, ppo: P
     stop = _Convergence(settings) if previous is None and updates is None else None
     cb = _DualCallback(duals, mean_n0, log, stop)
     per_update = mppo.n_steps * mppo.n_envs
-    model.learn(total_timesteps=budget * per_update, callback=cb, reset_num_timesteps=previous is None)
+    from arcs.train.callbacks import progress_callback
+
+    bar = progress_callback()  # a bar on a terminal only
+    model.learn(total_timesteps=budget * per_update, callback=CallbackList([cb, bar]) if bar else cb,
+                reset_num_timesteps=previous is None)
     rows = (previous.rows if previous is not None else []) + cb.rows
     return MaskTrainResult(MaskPolicy(model, venv.obs_rms), duals, rows, stopped=cb.stopped)

@@ -158,13 +158,21 @@ def validate(spec: EnvSpec, attacker: SingleAttacker, mask: MaskPolicy, episodes
     (non-overlapping 95% intervals, critical above), ``critical_above_random``
     (point estimates) and ``dose_response``.
     """
+    from arcs.runs.progress import progress
+
     seeds = [seed + k for k in range(episodes)]
     prob = mask.fast()
     arena = Arena(spec)
-    none = Condition([play(arena, attacker, lambda t, o, rng: False, s, keep_obs=doses is not None) for s in seeds])
-    critical = Condition([play(arena, attacker, lambda t, o, rng: bool(rng.random() < prob(o)), s) for s in seeds])
-    random = _matched_random(arena, attacker, seeds, [e.perturbed for e in critical.episodes],
-                             [e.length for e in none.episodes])
+    with progress(3, f"perturbation validation ({episodes} episodes x none, critical, random)") as advance:
+        none = Condition([play(arena, attacker, lambda t, o, rng: False, s, keep_obs=doses is not None)
+                          for s in seeds])
+        advance()
+        critical = Condition([play(arena, attacker, lambda t, o, rng: bool(rng.random() < prob(o)), s)
+                              for s in seeds])
+        advance()
+        random = _matched_random(arena, attacker, seeds, [e.perturbed for e in critical.episodes],
+                                 [e.length for e in none.episodes])
+        advance()
     out: dict[str, Any] = {"none": none.as_dict(), "random": random.as_dict(), "critical": critical.as_dict()}
     out["random"]["matching"] = "per episode: the critical episode's count, uniformly among the unperturbed steps"
     crit, rand = out["critical"]["victim_failure_rate"], out["random"]["victim_failure_rate"]

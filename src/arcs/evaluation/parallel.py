@@ -103,24 +103,32 @@ def evaluate_chunked(spec: EnvSpec, recipe: PolicyRecipe, episodes: int, seed: i
                      workers: int | None = None) -> EvalResult:
     """Evaluate ``episodes`` episodes in chunks (see the module docstring); ``workers`` caps the processes
     (None: the usable cores; 1: everything here)."""
+    from arcs.runs.progress import progress
     from arcs.train.shards import usable_cores
 
     todo = chunks(episodes)
-    t0 = time.perf_counter()
-    parts = [_chunk(spec, recipe, *todo[0], seed)]
-    rest = todo[1:]
-    workers = usable_cores() if workers is None else max(1, workers)
-    left_s = (time.perf_counter() - t0) * len(rest)
-    if rest and workers > 1 and not isinstance(recipe, ReadyRecipe) and left_s > 2 * POOL_START_S:
-        import multiprocessing as mp
-        import os
+    with progress(episodes, f"evaluating on {spec.game}") as advance:
+        t0 = time.perf_counter()
+        parts = [_chunk(spec, recipe, *todo[0], seed)]
+        advance(todo[0][1])
+        rest = todo[1:]
+        workers = usable_cores() if workers is None else max(1, workers)
+        left_s = (time.perf_counter() - t0) * len(rest)
+        if rest and workers > 1 and not isinstance(recipe, ReadyRecipe) and left_s > 2 * POOL_START_S:
+            import multiprocessing as mp
+            import os
 
-        for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-            os.environ.setdefault(var, "1")  # inherited by the workers: one BLAS thread per core
-        with ProcessPoolExecutor(max_workers=min(workers, len(rest)), mp_context=mp.get_context("spawn")) as pool:
-            parts += list(pool.map(_chunk, *zip(*[(spec, recipe, s, n, seed) for s, n in rest], strict=True)))
-    else:
-        parts += [_chunk(spec, recipe, s, n, seed) for s, n in rest]
+            for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+                os.environ.setdefault(var, "1")  # inherited by the workers: one BLAS thread per core
+            with ProcessPoolExecutor(max_workers=min(workers, len(rest)),
+                                     mp_context=mp.get_context("spawn")) as pool:
+                for part in pool.map(_chunk, *zip(*[(spec, recipe, s, n, seed) for s, n in rest], strict=True)):
+                    parts.append(part)
+                    advance(part.episodes)
+        else:
+            for s, n in rest:
+                parts.append(_chunk(spec, recipe, s, n, seed))
+                advance(n)
     return merge(parts, seed)
 
 
