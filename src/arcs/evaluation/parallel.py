@@ -116,10 +116,10 @@ def evaluate_chunked(spec: EnvSpec, recipe: PolicyRecipe, episodes: int, seed: i
         left_s = (time.perf_counter() - t0) * len(rest)
         if rest and workers > 1 and not isinstance(recipe, ReadyRecipe) and left_s > 2 * POOL_START_S:
             import multiprocessing as mp
-            import os
 
-            for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-                os.environ.setdefault(var, "1")  # inherited by the workers: one BLAS thread per core
+            from arcs.train.shards import one_blas_thread
+
+            one_blas_thread()  # inherited by the workers
             with ProcessPoolExecutor(max_workers=min(workers, len(rest)),
                                      mp_context=mp.get_context("spawn")) as pool:
                 for part in pool.map(_chunk, *zip(*[(spec, recipe, s, n, seed) for s, n in rest], strict=True)):

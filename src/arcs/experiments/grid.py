@@ -77,22 +77,11 @@ def run_grid(out: Path, games: list[str], methods: list[str], seeds: list[int], 
 def _run_on_ray(out: Path, cells: list[tuple[str, str, int]], config: Path | None, steps: int | None,
                 extra_args: list[str], address: str | None, workers: int, cpus: int,
                 memory_mb: int) -> list[tuple[str, int]]:
-    try:
-        import ray
-    except ImportError:
-        raise ArcsError("--executor ray needs ray: pip install 'arcs[ray]'") from None
-    started = False
-    if not ray.is_initialized():
-        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "ignore_reinit_error": True}
-        if address:
-            kwargs["address"] = address
-        else:
-            kwargs["num_cpus"] = max(workers * cpus, cpus)
-        try:
-            ray.init(**kwargs)
-        except Exception as exc:  # noqa: BLE001
-            raise ArcsError(f"cannot start or reach Ray ({address or 'local'}): {exc}") from None
-        started = True
+    from arcs.search.executors import start_ray
+
+    started = start_ray(address, workers * cpus)
+    import ray
+
     task = ray.remote(num_cpus=cpus, memory=memory_mb * 2**20, max_retries=0)(_run_cell)
     try:
         refs = [task.remote(out.resolve(), g, m, s, config.resolve() if config else None, steps, extra_args, cpus)

@@ -114,30 +114,37 @@ def _ray_entry(job: CandidateJob) -> dict[str, Any]:
     return run_candidate(job, limit_memory=False)
 
 
+def start_ray(address: str | None, num_cpus: int) -> bool:
+    """Connect to the Ray cluster at ``address``, or start a local instance with ``num_cpus`` CPUs, unless
+    Ray is already running here; whether this call started it (and so should shut it down)."""
+    try:
+        import ray
+    except ImportError:
+        raise ArcsError("--executor ray needs ray: pip install 'arcs[ray]'") from None
+    if ray.is_initialized():
+        return False
+    kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "ignore_reinit_error": True}
+    if address:
+        kwargs["address"] = address
+    else:
+        kwargs["num_cpus"] = max(1, int(num_cpus))
+    try:
+        ray.init(**kwargs)
+    except Exception as exc:  # noqa: BLE001
+        raise ArcsError(f"cannot start or reach Ray ({address or 'local'}): {exc}") from None
+    return True
+
+
 class RayExecutor:
     """Candidates as Ray tasks (one CPU each); connects to ``address`` or starts a local instance."""
 
     name = "ray"
 
     def __init__(self, address: str | None = None, workers: int = 1) -> None:
-        try:
-            import ray
-        except ImportError:
-            raise ArcsError("--executor ray needs ray: pip install 'arcs[ray]'") from None
+        self._started = start_ray(address, workers)
+        import ray
+
         self.ray = ray
-        self._started = False
-        if not ray.is_initialized():
-            kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
-                                      "ignore_reinit_error": True}
-            if address:
-                kwargs["address"] = address
-            else:
-                kwargs["num_cpus"] = max(1, int(workers))
-            try:
-                ray.init(**kwargs)
-            except Exception as exc:  # noqa: BLE001
-                raise ArcsError(f"cannot start or reach Ray ({address or 'local'}): {exc}") from None
-            self._started = True
         self._remote = ray.remote(num_cpus=1, max_retries=0)(_ray_entry)
 
     def run(self, jobs: list[CandidateJob], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:

@@ -53,6 +53,14 @@ def usable_cores() -> int:
     return n
 
 
+def one_blas_thread() -> None:
+    """Ask processes started from now on for one BLAS thread each (one process per core: BLAS threads of
+    several processes busy-waiting on the same cores slow every step; the ``arcs`` command sets the same
+    before numpy is imported)."""
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
 def split(n: int, k: int) -> list[range]:
     """``n`` env indices in ``k`` contiguous shards, as even as possible (the first ones one larger)."""
     k = max(1, min(k, n))
@@ -218,8 +226,7 @@ class ShardedVecEnv(VecEnv):
 
         if not builders:
             raise ShardError("a sharded vector env needs at least one shard")
-        for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-            os.environ.setdefault(var, "1")  # inherited by the shard processes: one BLAS thread per core
+        one_blas_thread()  # inherited by the shard processes
         ctx = mp.get_context("spawn")
         remote = builders[1:] if local else builders
         self._shards: list[_Local | _Remote] = [_Remote(ctx, b, j, current()) for j, b in
