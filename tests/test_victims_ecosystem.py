@@ -612,6 +612,19 @@ def hub_cache(cache: Path, repo_id: str, files: Path) -> None:
     shutil.copytree(files, store / "snapshots" / commit)
 
 
+def hub_error(cls: type, message: str) -> Exception:
+    """An instance of one of huggingface_hub's HTTP errors, whatever its version's constructor wants.
+
+    From huggingface_hub 1.0 on, these errors require the HTTP response they came from; a test has none.
+    """
+    try:
+        return cls(message)
+    except TypeError:
+        err = cls.__new__(cls)
+        Exception.__init__(err, message)
+        return err
+
+
 def fake_snapshot_download(repos: dict[str, Path], calls: list):
     """snapshot_download over local folders, honouring allow/ignore patterns as the Hub client does."""
 
@@ -620,7 +633,7 @@ def fake_snapshot_download(repos: dict[str, Path], calls: list):
 
         calls.append((repo_id, revision, list(allow_patterns or [])))
         if repo_id not in repos:
-            raise errors.RepositoryNotFoundError(f"404 Client Error: Repository Not Found for {repo_id}")
+            raise hub_error(errors.RepositoryNotFoundError, f"404 Client Error: Repository Not Found for {repo_id}")
         out = Path(str(repos[repo_id]) + f"-snapshot{len(calls)}")
         out.mkdir()
         for f in repos[repo_id].iterdir():
