@@ -8,8 +8,13 @@ Q-network is exported to ``src/arcs/victims/data/highway-SCENARIO-dqn.npz``
 victim's measured success rate against the idle (zero), random and benign
 attackers.
 
-    python scripts/train_highway_victims.py                 # all three, 15k steps each
-    python scripts/train_highway_victims.py --games highway-exit --steps 20000
+Training runs in chunks with a checkpoint (model and replay buffer) after each, so a
+killed run resumes; after each chunk the greedy policy is scored against the benign car
+on selection seeds (20,000+), and the best checkpoint is exported and then measured on
+the reporting seeds (10,000+).
+
+    python scripts/train_highway_victims.py                 # all three, up to 150k steps each
+    python scripts/train_highway_victims.py --games highway-exit --steps 200000
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import numpy as np
 
 from arcs.evaluation.evaluate import evaluate, random_policy, zero_policy
 from arcs.games import make_game
+from arcs.games.base import Outcome
 from arcs.games.highway.reference import benign_policy, benign_spec
 from arcs.train.attacker_env import EnvSpec
 from arcs.victims.qnet import export_dqn
@@ -64,28 +70,83 @@ def measure(game_name: str, victim: str, episodes: int, seed: int) -> dict:
     return out
 
 
-def train_one(game_name: str, steps: int, seed: int, episodes: int) -> Path:
+def selection_rate(model, game_name: str, episodes: int, seed: int) -> float:
+    """The greedy policy's win rate against the benign car on selection seeds (not the reported ones)."""
+    env = VictimSeat(game_name)
+    wins = 0
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed + k)
+        done = False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, done, _, info = env.step(action)
+        wins += info["outcome"] == Outcome.VICTIM_WIN
+    return wins / episodes
+
+
+def train_one(game_name: str, steps: int, seed: int, episodes: int, out: Path, chunk: int,
+              select_episodes: int, target: float) -> Path:
+    """Train (or resume) one scenario's DQN in chunks, keep the best checkpoint by selection rate, export it.
+
+    ``out/GAME/`` holds the latest model and replay buffer, the best model and ``progress.json``;
+    a killed run resumes from its last finished chunk.  Training stops at ``steps`` or once the
+    selection rate (benign car, seeds 20,000+) reaches ``target``.
+    """
     import torch
     from stable_baselines3 import DQN
 
     torch.set_num_threads(1)
+    folder = out / game_name
+    folder.mkdir(parents=True, exist_ok=True)
+    progress_file = folder / "progress.json"
+    progress = json.loads(progress_file.read_text()) if progress_file.exists() else {
+        "game": game_name, "seed": seed, "steps_done": 0, "train_seconds": 0.0, "selections": [], "best": None}
     env = VictimSeat(game_name)
-    model = DQN("MlpPolicy", env, policy_kwargs={"net_arch": [128, 128]}, learning_rate=5e-4,
-                buffer_size=20_000, learning_starts=500, batch_size=64, gamma=0.95, train_freq=1,
-                gradient_steps=1, target_update_interval=250, exploration_fraction=0.3,
-                exploration_final_eps=0.05, seed=seed, verbose=0, device="cpu")
-    t0 = time.time()
-    model.learn(total_timesteps=steps)
-    train_s = time.time() - t0
+    if (folder / "latest.zip").exists():
+        model = DQN.load(folder / "latest.zip", env=env, device="cpu", custom_objects={"exploration_schedule": None})
+        model.load_replay_buffer(folder / "replay.pkl")
+        print(f"{game_name}: resumed at {progress['steps_done']} steps", flush=True)
+    else:
+        model = DQN("MlpPolicy", env, policy_kwargs={"net_arch": [128, 128]}, learning_rate=5e-4,
+                    buffer_size=50_000, learning_starts=500, batch_size=64, gamma=0.95, train_freq=1,
+                    gradient_steps=1, target_update_interval=500, exploration_fraction=0.1,
+                    exploration_final_eps=0.05, seed=seed, verbose=0, device="cpu")
+
+    def exploration(_progress_remaining: float) -> float:
+        # SB3 restarts its schedule at every learn() call; this one spans the whole budget, across resumes
+        frac = min(1.0, model.num_timesteps / (0.1 * steps))
+        return 1.0 + frac * (0.05 - 1.0)
+
+    model.exploration_schedule = exploration
+    best = progress["best"]
+    while progress["steps_done"] < steps and not (best and best["rate"] >= target):
+        t0 = time.time()
+        n = min(chunk, steps - progress["steps_done"])
+        model.learn(total_timesteps=n, reset_num_timesteps=False)
+        progress["train_seconds"] += time.time() - t0
+        progress["steps_done"] = int(model.num_timesteps)
+        rate = selection_rate(model, game_name, select_episodes, seed=20_000)
+        progress["selections"].append({"steps": progress["steps_done"], "rate": rate})
+        if best is None or rate > best["rate"]:
+            best = progress["best"] = {"steps": progress["steps_done"], "rate": rate}
+            model.save(folder / "best.zip", exclude=["exploration_schedule"])
+        model.save(folder / "latest.zip", exclude=["exploration_schedule"])
+        model.save_replay_buffer(folder / "replay.pkl")
+        progress_file.write_text(json.dumps(progress, indent=1))
+        print(f"{game_name}: {progress['steps_done']} steps, {progress['train_seconds']:.0f} s, "
+              f"selection win rate vs benign {rate:.2f} (best {best['rate']:.2f} at {best['steps']})", flush=True)
+    model = DQN.load(folder / "best.zip", device="cpu")
     name = f"{game_name}-dqn"
     path = DATA / f"{name}.npz"
-    meta = {"game": game_name, "algo": "DQN (stable-baselines3)", "net_arch": [128, 128], "steps": steps,
-            "seed": seed, "trained_against": "benign IDM car in the attacker slot",
-            "train_seconds": round(train_s, 1)}
+    meta = {"game": game_name, "algo": "DQN (stable-baselines3)", "net_arch": [128, 128],
+            "steps": best["steps"], "steps_trained": progress["steps_done"], "seed": seed,
+            "trained_against": "benign IDM car in the attacker slot",
+            "selected_by": f"win rate vs benign on {select_episodes} episodes, seeds 20000+ (best checkpoint)",
+            "train_seconds": round(progress["train_seconds"], 1)}
     export_dqn(model, meta).save(path)
     meta["measured_against"] = measure(game_name, f"builtin:{name}", episodes, seed=10_000)
     export_dqn(model, meta).save(path)
-    print(json.dumps({k: meta[k] for k in ("game", "steps", "train_seconds")}), flush=True)
+    print(json.dumps({k: meta[k] for k in ("game", "steps", "steps_trained", "train_seconds")}), flush=True)
     for ref, m in meta["measured_against"].items():
         print(f"  vs {ref:6s}: victim wins {m['victim_win_rate']:.2f}, attack success {m['attack_success']:.2f}, "
               f"attacker crashes {m['attacker_crashes']}  {m['reasons']}", flush=True)
@@ -95,12 +156,19 @@ def train_one(game_name: str, steps: int, seed: int, episodes: int) -> Path:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--games", default=",".join(GAMES))
-    ap.add_argument("--steps", type=int, default=15_000)
+    ap.add_argument("--steps", type=int, default=150_000, help="the most DQN steps per scenario")
+    ap.add_argument("--chunk", type=int, default=10_000, help="steps between checkpoints and selection runs")
+    ap.add_argument("--select-episodes", type=int, default=40)
+    ap.add_argument("--target", type=float, default=0.95, help="stop once the selection win rate reaches this")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--episodes", type=int, default=50, help="episodes per reference attacker when measuring")
+    ap.add_argument("--episodes", type=int, default=100, help="episodes per reference attacker when measuring")
+    ap.add_argument("--out", type=Path, default=Path("experiments/highway-victims"),
+                    help="checkpoints and progress, so a killed run resumes")
     args = ap.parse_args()
     for g in args.games.split(","):
-        print(f"{g}: {train_one(g, args.steps, args.seed, args.episodes)}", flush=True)
+        path = train_one(g, args.steps, args.seed, args.episodes, args.out, args.chunk, args.select_episodes,
+                         args.target)
+        print(f"{g}: {path}", flush=True)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.utils import set_random_seed
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from arcs.config import AUTO_SHARD_STEP_S, AUTO_SHARD_STEPS, PPOConfig
 from arcs.rewards.base import RewardFunction
@@ -27,6 +27,7 @@ from arcs.train.callbacks import (
 )
 from arcs.train.deferred import DeferredRewards, RewardNormalize, deferring
 from arcs.train.shards import ShardedVecEnv, split, usable_cores
+from arcs.train.vec import AttackerVecEnv
 
 RewardFactory = Callable[[], RewardFunction]
 
@@ -70,9 +71,9 @@ class _ShardBuilder:
         spec, seeds, factory = self.spec, self.seeds, self.reward_factory
         if isinstance(factory, BatchedRewardFactory) and factory.batched:
             return factory.vec_env(
-                lambda rewards: DummyVecEnv([_EnvMaker(spec, s, None, r) for s, r in zip(seeds, rewards, strict=True)]),
+                lambda rewards: AttackerVecEnv([_EnvMaker(spec, s, None, r) for s, r in zip(seeds, rewards, strict=True)]),
                 len(seeds), self.log_dir, shard=self.shard)
-        return DummyVecEnv([_EnvMaker(spec, s, factory) for s in seeds])
+        return AttackerVecEnv([_EnvMaker(spec, s, factory) for s in seeds])
 
 
 def shard_count(ppo: PPOConfig, steps: int | None = None, spec: EnvSpec | None = None) -> int:
