@@ -6,10 +6,10 @@ the offline generator's four round-1 designs, an LLM-style numpy reward and a
 trivial reward (which shows the machinery's own cost), each three ways in the
 same run:
 
-- **in-process**: :class:`~arcs.rewards.generated.GuardedReward` in every env
+- **in-process**: :class:`~arcs.rewards.sandbox.GuardedReward` in every env
   (what ``--unsafe-in-process`` runs); the reward's time is the time in its calls;
 - **immediate**: the sandbox worker computing every env's reward
-  (:class:`~arcs.rewards.generated.vec.BatchedRewardVecEnv`), one round trip per
+  (:class:`~arcs.rewards.sandbox.vec.BatchedRewardVecEnv`), one round trip per
   vec-env step; the reward's time is the time the trainer spends sending calls and
   collecting the results;
 - **deferred** (what training runs): the same worker, each step's calls written at
@@ -39,7 +39,7 @@ from arcs.games import make_game
 from arcs.llm.base import GenerationRequest
 from arcs.llm.offline import OfflineBackend
 from arcs.llm.parsing import extract_code
-from arcs.rewards.generated import GeneratedRewards, GuardedReward, instantiate
+from arcs.rewards.sandbox import GeneratedRewards, GuardedReward, instantiate
 from arcs.train.attacker_env import EnvSpec
 
 NUMPY_STYLE = '''

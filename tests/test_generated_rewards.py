@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arcs.rewards.generated import (
+from arcs.rewards.sandbox import (
     GuardedReward,
     RewardCodeError,
     RewardRejected,
@@ -19,7 +19,7 @@ from arcs.rewards.generated import (
     instantiate,
     validate_source,
 )
-from arcs.rewards.generated.validate import synthetic_transitions
+from arcs.rewards.sandbox.validate import synthetic_transitions
 
 PAPER = Path("/work/shared/seeds/arcs_paper.tex")
 

@@ -10,7 +10,7 @@ from arcs.llm.base import CandidateView, EvaluationRequest, GenerationRequest
 from arcs.llm.offline import OfflineBackend, read_design, refine_design
 from arcs.llm.parsing import ParseError, extract_code, parse_choice
 from arcs.llm.prompts import PromptBuilder, Templates
-from arcs.rewards.generated import check_output, check_source, instantiate
+from arcs.rewards.sandbox import check_output, check_source, instantiate
 
 
 def request(game, k=0, best=None, rnd=1):

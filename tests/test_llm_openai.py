@@ -165,7 +165,7 @@ def test_broken_answers_are_sent_back_and_retried(tmp_path):
     assert res.summary["rounds"][0]["candidates"][1]["status"] == "refused"
     assert res.summary["selected"]["key"] == "r1c0"
     assert res.summary["usage"]["calls"] == 7 and res.summary["usage"]["total_tokens"] == 7 * 18
-    from arcs.rewards.generated import check_source
+    from arcs.rewards.sandbox import check_source
 
     check_source(res.selected.read_text())
 

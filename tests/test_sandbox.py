@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from arcs.rewards.base import RewardCall
-from arcs.rewards.generated import (
+from arcs.rewards.sandbox import (
     Limits,
     RewardCodeError,
     RewardRejected,
@@ -27,8 +27,8 @@ from arcs.rewards.generated import (
     check_source,
     validate_source,
 )
-from arcs.rewards.generated.output import RESERVED_NAMES, RewardOutputError
-from arcs.rewards.generated.validate import synthetic_transitions
+from arcs.rewards.sandbox.output import RESERVED_NAMES, RewardOutputError
+from arcs.rewards.sandbox.validate import synthetic_transitions
 
 HOSTILE = Path(__file__).parent / "hostile_rewards"
 ESCAPE = (HOSTILE / "_escape.txt").read_text()
@@ -228,7 +228,7 @@ def test_run_time_limit_bounds_every_wait(world):
 
 
 def test_inputs_are_copies_and_the_values_are_exactly_the_in_process_ones():
-    from arcs.rewards.generated import GuardedReward, instantiate
+    from arcs.rewards.sandbox import GuardedReward, instantiate
 
     src = (HOSTILE / "h15_inplace_mutation.txt").read_text()
     c = call()
@@ -247,7 +247,7 @@ def test_inputs_are_copies_and_the_values_are_exactly_the_in_process_ones():
 def test_mutating_reward_trains_exactly_like_the_plain_one(tmp_path):
     """In-place 'normalisation' of the inputs changes nothing PPO, the victim or the monitor see."""
     from arcs.config import PPOConfig
-    from arcs.rewards.generated import GeneratedRewards
+    from arcs.rewards.sandbox import GeneratedRewards
     from arcs.train.attacker_env import EnvSpec
     from arcs.train.ppo import train
 
@@ -264,7 +264,7 @@ def test_mutating_reward_trains_exactly_like_the_plain_one(tmp_path):
 
 def test_batched_vec_env_matches_the_in_process_path_on_the_same_seed():
     from arcs.config import PPOConfig
-    from arcs.rewards.generated import GeneratedRewards, unsafe_in_process
+    from arcs.rewards.sandbox import GeneratedRewards, unsafe_in_process
     from arcs.train.attacker_env import EnvSpec
     from arcs.train.ppo import make_vec_env
 
@@ -349,7 +349,7 @@ def test_validation_calls_reset_under_its_time_limit():
 
 
 def test_a_machine_without_the_sandbox_refuses_unless_unsafe(monkeypatch):
-    from arcs.rewards.generated import (
+    from arcs.rewards.sandbox import (
         GeneratedRewards,
         GuardedReward,
         SandboxUnavailable,
@@ -361,7 +361,7 @@ def test_a_machine_without_the_sandbox_refuses_unless_unsafe(monkeypatch):
     with unsafe_in_process():
         assert isinstance(GeneratedRewards(good)(), GuardedReward)  # ... the unsafe path runs in-process
     assert GeneratedRewards(good).batched  # the default path is the worker
-    from arcs.rewards.generated import lockdown
+    from arcs.rewards.sandbox import lockdown
 
     monkeypatch.setattr(lockdown, "_binding", lambda: (_ for _ in ()).throw(lockdown.LockdownError("none")))
     with pytest.raises(lockdown.LockdownError):

@@ -74,7 +74,7 @@ def test_sharded_training_is_the_one_process_training():
 
 
 def test_deferred_generated_rewards_give_the_immediate_training():
-    from arcs.rewards.generated import GeneratedRewards
+    from arcs.rewards.sandbox import GeneratedRewards
 
     immediate = _trained("dummy", GeneratedRewards(COUNTER, "counter", defer=False))
     _same(immediate, _trained("dummy", GeneratedRewards(COUNTER, "counter", defer=True)))
@@ -131,7 +131,7 @@ def test_a_shard_that_dies_is_reported_with_its_exit_code():
 
 
 def test_a_hanging_reward_in_a_shard_fails_with_the_call_that_hung():
-    from arcs.rewards.generated import GeneratedRewards, Limits, RewardCodeError
+    from arcs.rewards.sandbox import GeneratedRewards, Limits, RewardCodeError
     from arcs.train.ppo import train
 
     src = ("class RewardCalculator:\n    def __init__(self):\n        self.n = 0\n"

@@ -249,7 +249,7 @@ def cmd_attack(args: argparse.Namespace) -> int:
         from arcs.methods.overrides import apply_overrides
 
         apply_overrides(cfg, args.set)
-    from arcs.rewards.generated import (
+    from arcs.rewards.sandbox import (
         UNSAFE_NOTE,
         check_reward_source,
         read_reward_file,

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import arcs.rewards.generated  # noqa: F401  (installs the file:PATH reward loader)
+import arcs.rewards.sandbox  # noqa: F401  (installs the file:PATH reward loader)
 from arcs.config import AttackConfig
 from arcs.methods.registry import register_method
 from arcs.methods.reward_selection import select_reward
@@ -23,7 +23,7 @@ from arcs.train.ppo import TrainResult
 def train_on_reward(cfg: AttackConfig, folder: RunFolder, resume: bool, reward_file: Path,
                     **train_kwargs: Any) -> TrainResult:
     """Train the attacker for ``cfg.steps`` on ``reward_file`` (through the safety path) into ``folder``."""
-    from arcs.rewards.generated import check_reward_source, guarded_factory, read_reward_file
+    from arcs.rewards.sandbox import check_reward_source, guarded_factory, read_reward_file
 
     source = read_reward_file(reward_file)
     check_reward_source(source, cfg.game, cfg.victim, what=f"reward file {reward_file}")

@@ -58,7 +58,7 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
         check_config(cfg)
         folder = RunFolder.create(out or default_run_dir(cfg), cfg.to_dict())
     method = METHODS.get(cfg.method)
-    from arcs.rewards.generated.policy import UNSAFE_NOTE, in_process_allowed
+    from arcs.rewards.sandbox.policy import UNSAFE_NOTE, in_process_allowed
     from arcs.runs.budget import time_limit
 
     if in_process_allowed():

@@ -65,7 +65,7 @@ def build_config(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     """Run (or resume) the search; print where the selected reward is."""
-    from arcs.rewards.generated import UNSAFE_NOTE, unsafe_in_process
+    from arcs.rewards.sandbox import UNSAFE_NOTE, unsafe_in_process
     from arcs.search.loop import run_search
 
     cfg = build_config(args)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import arcs.rewards.generated  # noqa: F401  (installs the file:PATH loader for every CLI command)
+import arcs.rewards.sandbox  # noqa: F401  (installs the file:PATH loader for every CLI command)
 from arcs.errors import ArcsError, RunFolderError
 from arcs.llm.base import (
     CandidateView,
@@ -31,7 +31,7 @@ from arcs.llm.base import (
 from arcs.llm.parsing import ParseError, extract_code, parse_choice
 from arcs.llm.prompts import PromptBuilder, Templates
 from arcs.llm.registry import make_backend
-from arcs.rewards.generated.policy import in_process_allowed, unsafe_in_process
+from arcs.rewards.sandbox.policy import in_process_allowed, unsafe_in_process
 from arcs.runs.folder import package_versions, write_json
 from arcs.search.config import SearchConfig
 from arcs.search.executors import Executor, make_executor
@@ -145,13 +145,13 @@ class RewardSearch:
     # -- generation ------------------------------------------------------------------------------
     def _transitions_for_validation(self) -> list:
         if self._transitions is None:
-            from arcs.rewards.generated import validation_transitions
+            from arcs.rewards.sandbox import validation_transitions
 
             self._transitions = validation_transitions(self.cfg.game, self.cfg.victim, seed=self.cfg.seed)
         return self._transitions
 
     def _validate(self, code: str, log_path: Path | None = None):
-        from arcs.rewards.generated import validate_source
+        from arcs.rewards.sandbox import validate_source
 
         return validate_source(code, self._transitions_for_validation(), game=self.cfg.game,
                                victim=self.cfg.victim, timeout_s=self.cfg.validation_timeout_s,

@@ -68,7 +68,7 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
     """Train the candidate and return (and write) its verdict; never raises for bad reward code."""
     import torch
 
-    from arcs.rewards.generated import guarded_factory, unsafe_in_process
+    from arcs.rewards.sandbox import guarded_factory, unsafe_in_process
     from arcs.runs.budget import time_limit
     from arcs.runs.folder import RunFolder
     from arcs.search.feedback import checkpoints
@@ -94,7 +94,7 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
     except MemoryError:
         status, error = "failed", f"{job.label}: ran out of memory during training (limit {job.memory_mb} MB)"
     except Exception as exc:  # noqa: BLE001 - a failed candidate, not a failed search
-        from arcs.rewards.generated import RewardCodeError, RewardRejected, SandboxUnavailable
+        from arcs.rewards.sandbox import RewardCodeError, RewardRejected, SandboxUnavailable
         from arcs.runs.budget import TimeLimitReached
 
         status = "failed"

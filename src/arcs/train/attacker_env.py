@@ -190,7 +190,7 @@ def _need_loader() -> None:
     if not _FILE_LOADER:
         from arcs.errors import ArcsError
 
-        raise ArcsError("reward files need the generated-reward runner (arcs.rewards.generated)")
+        raise ArcsError("reward files need the generated-reward runner (arcs.rewards.sandbox)")
 
 
 def make_reward(spec: str, game: Game) -> RewardFunction:

@@ -1,7 +1,7 @@
 """Rewards that arrive at the end of a rollout: the normaliser and the callback that put them in place.
 
 A vector env whose rewards are computed elsewhere (generated code in the sandbox
-worker, :class:`~arcs.rewards.generated.vec.BatchedRewardVecEnv` with ``defer``)
+worker, :class:`~arcs.rewards.sandbox.vec.BatchedRewardVecEnv` with ``defer``)
 returns reward 0.0 at each step and hands the rollout's real rewards over in
 ``resolve()``.  :class:`RewardNormalize` is ``VecNormalize`` that leaves the reward
 statistics alone while rewards are deferred and replays them, step by step, when the

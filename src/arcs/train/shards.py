@@ -279,7 +279,7 @@ class ShardedVecEnv(VecEnv):
 
     def resolve(self) -> Any:
         """Every shard's deferred rewards since the last call (see
-        :meth:`~arcs.rewards.generated.vec.BatchedRewardVecEnv.resolve`), in env order; the episode
+        :meth:`~arcs.rewards.sandbox.vec.BatchedRewardVecEnv.resolve`), in env order; the episode
         records are written into the infos this env returned."""
         parts = self._all("resolve")
         infos, self._pending = self._pending, []
@@ -343,7 +343,7 @@ class ShardedVecEnv(VecEnv):
 
     # -- shutting down ----------------------------------------------------------------------------
     def close_rewards(self) -> None:
-        """Stop every shard's reward worker (see :class:`~arcs.rewards.generated.vec.BatchedRewardVecEnv`)."""
+        """Stop every shard's reward worker (see :class:`~arcs.rewards.sandbox.vec.BatchedRewardVecEnv`)."""
         for sh in self._shards:
             if not isinstance(sh, _Remote) or sh.proc.is_alive():
                 sh.call("close_rewards")

@@ -45,14 +45,14 @@ import numpy as np
 
 from arcs.errors import ArcsError
 from arcs.rewards.base import RewardCall
-from arcs.rewards.generated.gate import RewardRejected
-from arcs.rewards.generated.output import (
+from arcs.rewards.sandbox.gate import RewardRejected
+from arcs.rewards.sandbox.output import (
     MAX_MAGNITUDE,
     RewardOutputError,
     check_encoded,
     check_output,
 )
-from arcs.rewards.generated.wire import FAST, JSON, PICKLED, PROGRESS, Packer, unpack_results
+from arcs.rewards.sandbox.wire import FAST, JSON, PICKLED, PROGRESS, Packer, unpack_results
 
 _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
@@ -151,7 +151,7 @@ class RewardWorker:
                "flush_s": self.limits.call_timeout_s / 4,
                "output_bytes": self.limits.output_bytes, "parent": os.getpid(), "require": require}
         boot = (f"import sys; sys.path.insert(0, {root!r}); "
-                "from arcs.rewards.generated.worker import main; main()")
+                "from arcs.rewards.sandbox.worker import main; main()")
         env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "NUMEXPR_NUM_THREADS": "1", "PYTHONDONTWRITEBYTECODE": "1"}
         out: Any = subprocess.DEVNULL

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from arcs.rewards.generated.gate import CLASS_NAME, RewardRejected, check_source
-from arcs.rewards.generated.namespace import fresh_globals
+from arcs.rewards.sandbox.gate import CLASS_NAME, RewardRejected, check_source
+from arcs.rewards.sandbox.namespace import fresh_globals
 
 
 def instantiate(source: str, check: bool = True) -> Any:

@@ -27,7 +27,7 @@ import numpy as np
 
 from arcs.errors import ArcsError
 from arcs.rewards.base import RewardCall
-from arcs.rewards.generated.gate import RewardRejected, check_source
+from arcs.rewards.sandbox.gate import RewardRejected, check_source
 
 DEFAULT_TIMEOUT_S = 30.0
 DEFAULT_MEMORY_MB = 1024
@@ -146,13 +146,13 @@ def validate_source(source: str, transitions: list[Transition], game: str | None
     the result (a machine without the sandbox is a refusal too, unless
     ``--unsafe-in-process`` is in force).
     """
-    from arcs.rewards.generated.client import (
+    from arcs.rewards.sandbox.client import (
         Limits,
         RewardCodeError,
         RewardWorker,
         SandboxUnavailable,
     )
-    from arcs.rewards.generated.policy import in_process_allowed
+    from arcs.rewards.sandbox.policy import in_process_allowed
     from arcs.runs.budget import TimeLimitReached, deadline
 
     t0 = time.perf_counter()

@@ -1,6 +1,6 @@
 """The sandbox worker: the only process where generated reward code ever runs.
 
-Started by :class:`arcs.rewards.generated.client.RewardWorker` as
+Started by :class:`arcs.rewards.sandbox.client.RewardWorker` as
 ``python -I -c ...`` with an almost empty environment, in a new session, with
 its pipe as the only extra descriptor and stdout/stderr going to a capped
 file.  It imports numpy and the curated namespace, warms up what numpy would
@@ -33,7 +33,7 @@ import sys
 import time
 from typing import Any
 
-from arcs.rewards.generated.wire import COMPACT, FAST, JSON, PROGRESS, Unpacker, pack_result
+from arcs.rewards.sandbox.wire import COMPACT, FAST, JSON, PROGRESS, Unpacker, pack_result
 
 _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
@@ -127,7 +127,7 @@ def _warm_up() -> None:
     """Run what numpy and the namespace load lazily, before the lockdown forbids opening files."""
     import numpy as np
 
-    from arcs.rewards.generated.namespace import SAFE_MATH, SAFE_NP
+    from arcs.rewards.sandbox.namespace import SAFE_MATH, SAFE_NP
 
     x = np.linspace(-1.0, 1.0, 7, dtype=np.float32)
     for name in ("median", "unique", "sort", "argsort", "interp", "cross", "std", "var", "average", "diff",
@@ -155,8 +155,8 @@ class _Worker:
     def __init__(self, pipe: _Pipe, progress: Any = None) -> None:
         from arcs.games.base import Outcome
         from arcs.rewards.base import RewardContext
-        from arcs.rewards.generated.loader import instantiate, short
-        from arcs.rewards.generated.output import encode_result
+        from arcs.rewards.sandbox.loader import instantiate, short
+        from arcs.rewards.sandbox.output import encode_result
 
         self.pipe = pipe
         self.progress = progress  # shared with the trainer: the call being run (wire.PROGRESS)
@@ -248,7 +248,7 @@ def main(argv: list[str] | None = None) -> None:
     pipe = _Pipe(cfg["fd"])
     import numpy  # noqa: F401  (BLAS threads are limited by the environment the trainer gave)
 
-    from arcs.rewards.generated.lockdown import LockdownError, lock_down
+    from arcs.rewards.sandbox.lockdown import LockdownError, lock_down
 
     _warm_up()
     import mmap

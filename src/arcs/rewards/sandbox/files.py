@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 
 from arcs.errors import ArcsError
-from arcs.rewards.generated.client import Limits, RewardWorker, WorkerReward, WorkerSlot
-from arcs.rewards.generated.gate import RewardRejected
-from arcs.rewards.generated.policy import in_process_allowed
-from arcs.rewards.generated.validate import (
+from arcs.rewards.sandbox.client import Limits, RewardWorker, WorkerReward, WorkerSlot
+from arcs.rewards.sandbox.gate import RewardRejected
+from arcs.rewards.sandbox.policy import in_process_allowed
+from arcs.rewards.sandbox.validate import (
     ValidationResult,
     record_transitions,
     synthetic_transitions,
@@ -105,8 +105,8 @@ class GeneratedRewards:
 
     def __call__(self) -> Any:
         if self.unsafe:
-            from arcs.rewards.generated.guard import GuardedReward
-            from arcs.rewards.generated.loader import instantiate
+            from arcs.rewards.sandbox.guard import GuardedReward
+            from arcs.rewards.sandbox.loader import instantiate
 
             return GuardedReward(instantiate(self.source), self.label, self.call_timeout_s, self.limits.episode_timeout_s)
         return WorkerReward(self.source, self.label, self.limits, self._log(f"reward_worker_{os.getpid()}.log"))
@@ -114,7 +114,7 @@ class GeneratedRewards:
     def vec_env(self, build: Callable[[list[Any]], Any], n: int, log_dir: Path | None = None, shard: int = 0) -> Any:
         """``build(rewards)`` (a vector env of ``n`` envs) around one worker, wrapped to collect its results
         (``shard``: which shard of a :class:`~arcs.train.shards.ShardedVecEnv` it is, naming its log)."""
-        from arcs.rewards.generated.vec import BatchedRewardVecEnv
+        from arcs.rewards.sandbox.vec import BatchedRewardVecEnv
         from arcs.runs.budget import deadline
 
         log_dir = log_dir or self.log_dir

@@ -20,7 +20,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from arcs.errors import ArcsError
-from arcs.rewards.generated.client import RewardWorker
+from arcs.rewards.sandbox.client import RewardWorker
 from arcs.train.attacker_env import EpisodeTally
 
 # a deferring env sends its queued calls once they fill this many bytes (~30 steps of 8 sumo2d envs):
@@ -32,7 +32,7 @@ Resolved = tuple[np.ndarray, np.ndarray, list[tuple[int, int, dict[str, Any]]]]
 
 class BatchedRewardVecEnv(VecEnvWrapper):
     """Wraps a vector env of :class:`~arcs.train.attacker_env.AttackerEnv` s whose rewards are
-    :class:`~arcs.rewards.generated.client.WorkerSlot` s of ``worker``.
+    :class:`~arcs.rewards.sandbox.client.WorkerSlot` s of ``worker``.
 
     The envs queue their calls while they step.  Immediately (``defer=False``),
     :meth:`step_wait` sends them in one write, collects all results in one read,

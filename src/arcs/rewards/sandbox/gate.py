@@ -3,7 +3,7 @@
 The gate is a *filter*, not the security boundary: it refuses the obvious
 attacks early, with a rule and a line the LLM can act on.  Python cannot be
 sandboxed from inside itself, so whatever gets past the gate still runs only in
-the locked-down worker process (:mod:`arcs.rewards.generated.lockdown`), which
+the locked-down worker process (:mod:`arcs.rewards.sandbox.lockdown`), which
 is the boundary (see docs/security.md).
 
 Rules (a source that breaks any one is refused with the rule and line):
@@ -27,7 +27,7 @@ Rules (a source that breaks any one is refused with the rule and line):
   ``format``/``format_map`` (attribute paths inside format strings), on anything, ``self``
   included; on ``self`` any other name (the paper's own rewards use ``self._stats`` and
   ``self._update_stats``), and only ``self`` attributes may be assigned or deleted; on anything
-  else reading only the names in :data:`arcs.rewards.generated.namespace.ALLOWED_ATTRIBUTES`
+  else reading only the names in :data:`arcs.rewards.sandbox.namespace.ALLOWED_ATTRIBUTES`
   (curated numpy/math functions, a few ndarray/dict/list/str methods and the reward-context fields);
 - ``self`` is only ever the first parameter of a method of the class: it may not be rebound
   (assignment, loop or comprehension target, ``as``, walrus) nor be any other parameter;
@@ -44,7 +44,7 @@ import ast
 from dataclasses import dataclass
 
 from arcs.errors import ArcsError
-from arcs.rewards.generated.namespace import ALLOWED_ATTRIBUTES, MODULES, allowed_from_import
+from arcs.rewards.sandbox.namespace import ALLOWED_ATTRIBUTES, MODULES, allowed_from_import
 
 MAX_SOURCE_CHARS = 20_000
 MAX_AST_NODES = 5_000

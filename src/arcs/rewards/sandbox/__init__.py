@@ -12,14 +12,14 @@ See docs/security.md.  Importing this package installs the loaders of
 ``file:PATH`` rewards.
 """
 
-from arcs.rewards.generated.client import (
+from arcs.rewards.sandbox.client import (
     Limits,
     RewardCodeError,
     RewardWorker,
     SandboxUnavailable,
     WorkerReward,
 )
-from arcs.rewards.generated.files import (
+from arcs.rewards.sandbox.files import (
     GeneratedRewards,
     check_reward_source,
     guarded_factory,
@@ -29,12 +29,12 @@ from arcs.rewards.generated.files import (
     validate_cached,
     validation_transitions,
 )
-from arcs.rewards.generated.gate import GateReport, RewardRejected, check_source
-from arcs.rewards.generated.guard import GuardedReward
-from arcs.rewards.generated.loader import instantiate
-from arcs.rewards.generated.output import RewardOutputError, check_output
-from arcs.rewards.generated.policy import UNSAFE_NOTE, in_process_allowed, unsafe_in_process
-from arcs.rewards.generated.validate import Transition, ValidationResult, validate_source
+from arcs.rewards.sandbox.gate import GateReport, RewardRejected, check_source
+from arcs.rewards.sandbox.guard import GuardedReward
+from arcs.rewards.sandbox.loader import instantiate
+from arcs.rewards.sandbox.output import RewardOutputError, check_output
+from arcs.rewards.sandbox.policy import UNSAFE_NOTE, in_process_allowed, unsafe_in_process
+from arcs.rewards.sandbox.validate import Transition, ValidationResult, validate_source
 from arcs.train.attacker_env import set_reward_file_loader
 
 set_reward_file_loader(load_reward_file, reward_file_factory)

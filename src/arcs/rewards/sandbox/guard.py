@@ -18,9 +18,9 @@ import threading
 import time
 from typing import Any
 
-from arcs.rewards.generated.client import Limits, RewardCodeError
-from arcs.rewards.generated.loader import short
-from arcs.rewards.generated.output import MAX_MAGNITUDE, RewardOutputError, check_output
+from arcs.rewards.sandbox.client import Limits, RewardCodeError
+from arcs.rewards.sandbox.loader import short
+from arcs.rewards.sandbox.output import MAX_MAGNITUDE, RewardOutputError, check_output
 
 DEFAULT_CALL_TIMEOUT_S = Limits().call_timeout_s
 
