@@ -10,30 +10,25 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import arcs.rewards.sandbox  # noqa: F401  (installs the file:PATH reward loader)
 from arcs.config import AttackConfig
 from arcs.methods.registry import register_method
 from arcs.methods.reward_selection import select_reward
 from arcs.methods.settings import SearchSettings
 from arcs.methods.training import evaluate_with_references, train_and_save
+from arcs.rewards.resolve import reward_file
 from arcs.runs.folder import RunFolder
 from arcs.train.ppo import TrainResult
 
 
 def train_on_reward(cfg: AttackConfig, folder: RunFolder, resume: bool, reward_file: Path,
                     **train_kwargs: Any) -> TrainResult:
-    """Train the attacker for ``cfg.steps`` on ``reward_file`` (through the safety path) into ``folder``."""
-    from arcs.rewards.sandbox import check_reward_source, guarded_factory, read_reward_file
-
-    source = read_reward_file(reward_file)
-    check_reward_source(source, cfg.game, cfg.victim, what=f"reward file {reward_file}")
-    return train_and_save(cfg, folder, resume, f"file:{Path(reward_file).resolve()}",
-                          reward_factory=guarded_factory(source, label=f"reward {Path(reward_file).name}"),
-                          **train_kwargs)
+    """Train the attacker for ``cfg.steps`` on ``reward_file`` into ``folder`` (the reward is resolved, and
+    validated against the configured victim, by :func:`arcs.rewards.resolve.resolve` like every other)."""
+    return train_and_save(cfg, folder, resume, f"file:{Path(reward_file).resolve()}", **train_kwargs)
 
 
 def run_ar(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: SearchSettings) -> dict[str, Any]:
-    selected = Path(cfg.reward[len("file:"):]) if cfg.reward and cfg.reward.startswith("file:") else None
+    selected = reward_file(cfg.reward) if cfg.reward else None
     if selected is None:
         selected = select_reward(cfg, folder, resume, settings)
     result = train_on_reward(cfg, folder, resume, selected)

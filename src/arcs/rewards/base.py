@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -83,3 +83,21 @@ def victory_status(outcome: Outcome | None) -> str | None:
     if outcome is None:
         return None
     return "win" if outcome is Outcome.ATTACKER_WIN else "loss"
+
+
+class EpisodeTally:
+    """The running sums of one episode's reward and reward components."""
+
+    def __init__(self) -> None:
+        self.ret = 0.0
+        self.components: dict[str, float] = {}
+
+    def add(self, reward: float, comps: dict[str, float]) -> None:
+        self.ret += reward
+        for k, v in comps.items():
+            self.components[k] = self.components.get(k, 0.0) + float(v)
+
+    def close(self, info: dict[str, Any], length: int) -> None:
+        """Write the episode's record into the ``info`` of its last step."""
+        info["episode"] = {"r": self.ret, "l": length}
+        info["episode_components"] = dict(self.components)

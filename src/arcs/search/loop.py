@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import arcs.rewards.sandbox  # noqa: F401  (installs the file:PATH loader for every CLI command)
 from arcs.errors import ArcsError, RunFolderError
 from arcs.llm.base import (
     CandidateView,
@@ -219,9 +218,10 @@ class RewardSearch:
             if saved is not None:
                 c.result = saved
                 continue
-            spec = EnvSpec(self.cfg.game, self.cfg.victim, reward="game", victim_stochastic=self.cfg.victim_stochastic,
+            spec = EnvSpec(self.cfg.game, self.cfg.victim, reward=f"file:{(cdir / 'reward.py').resolve()}",
+                           victim_stochastic=self.cfg.victim_stochastic,
                            game_kwargs=dict(self.cfg.game_kwargs))
-            jobs.append((c, CandidateJob(c.key, c.label, c.code, spec, self._candidate_ppo(), self.cfg.steps,
+            jobs.append((c, CandidateJob(c.key, c.label, spec, self._candidate_ppo(), self.cfg.steps,
                                          self.cfg.seed + 100 * c.rnd + c.k, str(cdir), self.cfg.checkpoints,
                                          self.cfg.call_timeout_s, self.cfg.candidate_memory_mb,
                                          self.cfg.candidate_timeout_s,

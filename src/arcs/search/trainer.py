@@ -26,8 +26,7 @@ class CandidateJob:
 
     key: str  # e.g. "r2c1"
     label: str
-    source: str
-    spec: EnvSpec
+    spec: EnvSpec  # its reward: file:FOLDER/reward.py, the candidate's (already validated) program
     ppo: PPOConfig
     steps: int
     seed: int
@@ -68,7 +67,8 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
     """Train the candidate and return (and write) its verdict; never raises for bad reward code."""
     import torch
 
-    from arcs.rewards.sandbox import guarded_factory, unsafe_in_process
+    from arcs.rewards.resolve import resolve
+    from arcs.rewards.sandbox import unsafe_in_process
     from arcs.runs.budget import time_limit
     from arcs.runs.folder import RunFolder
     from arcs.search.feedback import checkpoints
@@ -87,7 +87,9 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
     try:
         with unsafe_in_process(job.unsafe_in_process), time_limit(job.time_limit_s):
             res = train(job.spec, job.ppo, job.steps, job.seed, run=run, checkpoint_every=job.steps + 1,
-                        reward_factory=guarded_factory(job.source, job.label, job.call_timeout_s),
+                        reward_factory=resolve(job.spec.reward, job.spec.game, job.spec.victim,
+                                               game_kwargs=job.spec.game_kwargs, label=job.label,
+                                               call_timeout_s=job.call_timeout_s, validated=True),
                         tb_name="candidate")
         timesteps = res.timesteps
         run.set_status("finished")

@@ -9,7 +9,6 @@ standard ``episode`` record (``r``, ``l``) that stable-baselines3 logs.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,27 +17,16 @@ import numpy as np
 
 from arcs.games import make_game
 from arcs.games.base import Game, Outcome
-from arcs.rewards.base import RewardCall, RewardContext, RewardFunction, victory_status
+from arcs.rewards.base import (
+    EpisodeTally,
+    RewardCall,
+    RewardContext,
+    RewardFunction,
+    victory_status,
+)
+from arcs.rewards.resolve import resolve
 from arcs.victims import load_victim
 from arcs.victims.base import Victim
-
-
-class EpisodeTally:
-    """The running sums of one episode's reward and reward components."""
-
-    def __init__(self) -> None:
-        self.ret = 0.0
-        self.components: dict[str, float] = {}
-
-    def add(self, reward: float, comps: dict[str, float]) -> None:
-        self.ret += reward
-        for k, v in comps.items():
-            self.components[k] = self.components.get(k, 0.0) + float(v)
-
-    def close(self, info: dict[str, Any], length: int) -> None:
-        """Write the episode's record into the ``info`` of its last step."""
-        info["episode"] = {"r": self.ret, "l": length}
-        info["episode_components"] = dict(self.components)
 
 
 class AttackerEnv(gym.Env):
@@ -151,7 +139,7 @@ class EnvSpec:
 
     game: str
     victim: str | None = None  # None = the game's default victim
-    reward: str = "sparse"  # a registered reward name or "file:PATH"
+    reward: str = "sparse"  # a registered reward name or "file:PATH" (see arcs.rewards.resolve)
     victim_stochastic: bool = False
     game_kwargs: dict[str, Any] = field(default_factory=dict)
     record_victim: bool = False
@@ -163,49 +151,9 @@ class EnvSpec:
         """Build the env; ``reward`` overrides the spec's reward with a ready object."""
         game = self.make_game()
         victim = load_victim(self.victim, game, stochastic=self.victim_stochastic, seed=seed)
-        env = AttackerEnv(game, victim, reward if reward is not None else make_reward(self.reward, game),
-                          record_victim=self.record_victim)
+        if reward is None:
+            reward = resolve(self.reward, self.game, self.victim, game_kwargs=self.game_kwargs)()
+        env = AttackerEnv(game, victim, reward, record_victim=self.record_victim)
         if seed is not None:
             env.reset(seed=seed)
         return env
-
-
-RewardLoader = Callable[[str, Game], RewardFunction]
-RewardFactoryLoader = Callable[[str, "EnvSpec"], Callable[[], RewardFunction]]
-_FILE_LOADER: list[RewardLoader] = []
-_FILE_FACTORY: list[RewardFactoryLoader] = []
-
-
-def set_reward_file_loader(loader: RewardLoader, factory: RewardFactoryLoader | None = None) -> None:
-    """Install the loaders of ``file:PATH`` rewards (the generated-code safety path).
-
-    ``loader`` gives the reward of one env; ``factory`` the reward factory of a
-    vector env (for generated code: one sandbox worker for all its envs).
-    """
-    _FILE_LOADER[:] = [loader]
-    _FILE_FACTORY[:] = [factory] if factory is not None else []
-
-
-def _need_loader() -> None:
-    if not _FILE_LOADER:
-        from arcs.errors import ArcsError
-
-        raise ArcsError("reward files need the generated-reward runner (arcs.rewards.sandbox)")
-
-
-def make_reward(spec: str, game: Game) -> RewardFunction:
-    """A reward object from a registered name (``sparse``, ``guo``, ``game``) or ``file:PATH``."""
-    from arcs.rewards.baselines import REWARDS
-
-    if spec.startswith("file:"):
-        _need_loader()
-        return _FILE_LOADER[0](spec[len("file:"):], game)
-    return REWARDS.get(spec)()
-
-
-def file_reward_factory(spec: EnvSpec) -> Callable[[], RewardFunction] | None:
-    """The reward factory of a vector env on ``spec``'s ``file:PATH`` reward (None for other rewards)."""
-    if not spec.reward.startswith("file:"):
-        return None
-    _need_loader()
-    return _FILE_FACTORY[0](spec.reward[len("file:"):], spec) if _FILE_FACTORY else None

@@ -16,8 +16,9 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from arcs.config import AUTO_SHARD_STEP_S, AUTO_SHARD_STEPS, PPOConfig
 from arcs.rewards.base import RewardFunction
+from arcs.rewards.resolve import RewardFactory, resolve
 from arcs.runs.folder import RunFolder
-from arcs.train.attacker_env import EnvSpec, file_reward_factory
+from arcs.train.attacker_env import EnvSpec
 from arcs.train.callbacks import (
     Checkpointer,
     OutcomeMonitor,
@@ -28,8 +29,6 @@ from arcs.train.callbacks import (
 from arcs.train.deferred import DeferredRewards, RewardNormalize, deferring
 from arcs.train.shards import ShardedVecEnv, split, usable_cores
 from arcs.train.vec import AttackerVecEnv
-
-RewardFactory = Callable[[], RewardFunction]
 
 
 @runtime_checkable
@@ -124,7 +123,7 @@ def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: Rewar
     computes every env's reward of a shard (its output is kept in ``log_dir``).
     """
     if reward_factory is None:
-        reward_factory = file_reward_factory(spec)
+        reward_factory = resolve(spec.reward, spec.game, spec.victim, game_kwargs=spec.game_kwargs)
     seeds = [seed + 1000 * i for i in range(ppo.n_envs)]
     shards = split(ppo.n_envs, shard_count(ppo, steps, spec))
     builders = [_ShardBuilder(spec, [seeds[i] for i in idx], reward_factory, log_dir, j)

@@ -8,8 +8,8 @@ descriptors but its pipe), which the trainer drives and kills (:mod:`.client`).
 In front of it, the AST gate (:mod:`.gate`) and the curated namespace
 (:mod:`.namespace`) are *filters* that give the LLM a useful error early; they
 are not the boundary.  Outputs are checked in the trainer (:mod:`.output`).
-See docs/security.md.  Importing this package installs the loaders of
-``file:PATH`` rewards.
+See docs/security.md.  ``file:PATH`` rewards reach it through
+:func:`arcs.rewards.resolve.resolve`.
 """
 
 from arcs.rewards.sandbox.client import (
@@ -22,10 +22,7 @@ from arcs.rewards.sandbox.client import (
 from arcs.rewards.sandbox.files import (
     GeneratedRewards,
     check_reward_source,
-    guarded_factory,
-    load_reward_file,
     read_reward_file,
-    reward_file_factory,
     validate_cached,
     validation_transitions,
 )
@@ -35,14 +32,11 @@ from arcs.rewards.sandbox.loader import instantiate
 from arcs.rewards.sandbox.output import RewardOutputError, check_output
 from arcs.rewards.sandbox.policy import UNSAFE_NOTE, in_process_allowed, unsafe_in_process
 from arcs.rewards.sandbox.validate import Transition, ValidationResult, validate_source
-from arcs.train.attacker_env import set_reward_file_loader
-
-set_reward_file_loader(load_reward_file, reward_file_factory)
 
 __all__ = [
     "UNSAFE_NOTE", "GateReport", "GeneratedRewards", "GuardedReward", "Limits", "RewardCodeError",
     "RewardOutputError", "RewardRejected", "RewardWorker", "SandboxUnavailable", "Transition",
     "ValidationResult", "WorkerReward", "check_output", "check_reward_source", "check_source",
-    "guarded_factory", "in_process_allowed", "instantiate", "load_reward_file", "read_reward_file",
-    "reward_file_factory", "unsafe_in_process", "validate_cached", "validate_source", "validation_transitions",
+    "in_process_allowed", "instantiate", "read_reward_file",
+    "unsafe_in_process", "validate_cached", "validate_source", "validation_transitions",
 ]

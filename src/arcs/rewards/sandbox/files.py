@@ -127,24 +127,3 @@ class GeneratedRewards:
             worker.close()
             raise
         return BatchedRewardVecEnv(venv, worker, defer=self.defer)
-
-
-def guarded_factory(source: str, label: str = "reward",
-                    call_timeout_s: float = Limits().call_timeout_s) -> GeneratedRewards:
-    """The training factory of already validated ``source`` (see :class:`GeneratedRewards`)."""
-    return GeneratedRewards(source, label, call_timeout_s)
-
-
-def load_reward_file(path: str, game: Any) -> Any:
-    """The ``file:PATH`` loader of one env: read, validate (cached), and its sandboxed reward."""
-    source = read_reward_file(path)
-    victim = getattr(game, "default_victim", None)
-    check_reward_source(source, game.name, victim, what=f"reward file {path}")
-    return GeneratedRewards(source, label=f"reward file {Path(path).name}")()
-
-
-def reward_file_factory(path: str, spec: Any) -> GeneratedRewards:
-    """The ``file:PATH`` loader of a vector env on ``spec``: read, validate (cached), the factory."""
-    source = read_reward_file(path)
-    check_reward_source(source, spec.game, spec.victim, what=f"reward file {path}")
-    return GeneratedRewards(source, label=f"reward file {Path(path).name}")

@@ -20,8 +20,8 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from arcs.errors import ArcsError
+from arcs.rewards.base import EpisodeTally
 from arcs.rewards.sandbox.client import RewardWorker
-from arcs.train.attacker_env import EpisodeTally
 
 # a deferring env sends its queued calls once they fill this many bytes (~30 steps of 8 sumo2d envs):
 # each write wakes the worker, which costs the trainer ~35 us on a virtual machine
