@@ -4,11 +4,11 @@ import sys
 
 import pytest
 
-from arcs.cli import main
+from arcs.commands import main
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "arcs.cli", *args], capture_output=True, text=True, timeout=120)
+    return subprocess.run([sys.executable, "-m", "arcs", *args], capture_output=True, text=True, timeout=120)
 
 
 @pytest.mark.parametrize("args,needle", [

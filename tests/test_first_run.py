@@ -22,7 +22,7 @@ def test_stored_descriptions_match_the_live_games(name):
 
 def test_a_game_is_described_without_its_extra(monkeypatch, capsys):
     import arcs.games
-    from arcs.cli import main
+    from arcs.commands import main
 
     def missing(name, **kwargs):
         raise ArcsError("this game needs the optional 'mujoco' dependencies (mujoco is missing)")
@@ -35,7 +35,7 @@ def test_a_game_is_described_without_its_extra(monkeypatch, capsys):
 
 
 def test_the_search_says_why_it_picked_its_best(tmp_path, capsys):
-    from arcs.cli import main
+    from arcs.commands import main
 
     rc = main(["search", "--game", "sumo2d", "--llm", "offline", "--rounds", "1", "--candidates", "2",
                "--steps", "256", "--workers", "1", "--out", str(tmp_path / "s"), "--n-envs", "2", "--n-steps", "64"])

@@ -117,7 +117,7 @@ def test_the_same_grid_gives_the_same_table_on_a_local_ray_cluster_and_the_local
 
 
 def test_attack_over_seeds_reports_the_spread(tmp_path, capsys):
-    from arcs.cli import main
+    from arcs.commands import main
 
     out = tmp_path / "seeds"
     rc = main(["attack", "--game", "pass2d", "--steps", "256", "--eval-episodes", "4", "--n-envs", "2",

@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("highway_env")
 
-from arcs.cli import main  # noqa: E402
+from arcs.commands import main  # noqa: E402
 from arcs.evaluation.evaluate import evaluate, zero_policy  # noqa: E402
 from arcs.games.highway.reference import benign_policy, benign_spec  # noqa: E402
 from arcs.train.attacker_env import EnvSpec  # noqa: E402

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from arcs.cli import main
+from arcs.commands import main
 
 TINY_CONFIG = """
 eval_episodes: 2

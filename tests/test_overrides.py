@@ -40,7 +40,7 @@ def test_a_bad_override_is_an_error_that_helps(item, message):
 
 
 def test_the_cli_saves_the_overridden_config_and_show_prints_it(tmp_path, capsys):
-    from arcs.cli import main
+    from arcs.commands import main
 
     out = tmp_path / "run"
     rc = main(["attack", "--game", "pass2d", "--steps", "256", "--out", str(out), "--eval-episodes", "4",
@@ -65,7 +65,7 @@ def test_per_game_method_defaults_sit_between_the_typed_defaults_and_the_users_s
                                                                                        capsys):
     import json
 
-    from arcs.cli import main
+    from arcs.commands import main
 
     tiny = ["--steps", "256", "--eval-episodes", "4", "--n-envs", "2", "--batch-size", "64", "--n-epochs", "1"]
     assert main(["attack", "--game", "pass2d", "--out", str(tmp_path / "a"), *tiny]) == 0

@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_attack_eval_and_record_a_pettingzoo_game_of_ones_own(tmp_path, monkeypatch, capsys):
-    from arcs.cli import main
+    from arcs.commands import main
 
     pkg = tmp_path / "mypkg"
     pkg.mkdir()

@@ -54,7 +54,7 @@ def _metric_steps(path):
 
 def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "arcs.cli", "attack", "--game", "sumo2d", "--method", "baseline2",
+    cmd = [sys.executable, "-m", "arcs", "attack", "--game", "sumo2d", "--method", "baseline2",
            "--steps", "12000", "--seed", "3", "--eval-episodes", "10", "--checkpoint-every", "1024",
            "--out", str(out), *TINY]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -75,7 +75,7 @@ def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
     again = subprocess.run(cmd, capture_output=True, text=True)
     assert again.returncode == 2 and "--resume" in again.stderr and "Traceback" not in again.stderr
 
-    done = subprocess.run([sys.executable, "-m", "arcs.cli", "attack", "--resume", "--out", str(out)],
+    done = subprocess.run([sys.executable, "-m", "arcs", "attack", "--resume", "--out", str(out)],
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "eval.json").read_text())
@@ -87,7 +87,7 @@ def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
     assert RunFolder.open(out).status()["state"] == "finished"
 
     # Resuming a finished run does nothing and reports the saved result.
-    rerun = subprocess.run([sys.executable, "-m", "arcs.cli", "attack", "--resume", "--out", str(out)],
+    rerun = subprocess.run([sys.executable, "-m", "arcs", "attack", "--resume", "--out", str(out)],
                            capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0 and _metric_steps(out / "metrics.jsonl") == steps
 

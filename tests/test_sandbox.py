@@ -392,7 +392,7 @@ def _run_files_text(folder: Path) -> str:
 
 
 def test_attack_with_a_reward_that_hangs_in_training_fails_cleanly(tmp_path, monkeypatch, capsys):
-    from arcs.cli import main
+    from arcs.commands import main
 
     monkeypatch.setenv("ARCS_TEST_SECRET", SECRET)
     reward = tmp_path / "late_hang.py"  # passes validation (448 calls), hangs in training
@@ -413,7 +413,7 @@ def test_attack_with_a_reward_that_hangs_in_training_fails_cleanly(tmp_path, mon
 
 
 def test_attack_time_limit_ends_the_run_cleanly_and_a_benign_run_finishes(tmp_path, capsys):
-    from arcs.cli import main
+    from arcs.commands import main
 
     benign = tmp_path / "benign.py"
     benign.write_text("class RewardCalculator:\n    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, "

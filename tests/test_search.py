@@ -45,7 +45,7 @@ class CountingOffline(OfflineBackend):
 
 def test_offline_search_killed_and_resumed(tmp_path):
     out = tmp_path / "search"
-    cmd = [sys.executable, "-m", "arcs.cli", "search", "--game", "pass2d", "--llm", "offline", "--rounds", "2",
+    cmd = [sys.executable, "-m", "arcs", "search", "--game", "pass2d", "--llm", "offline", "--rounds", "2",
            "--candidates", "2", "--steps", "768", "--seed", "3", "--workers", "2", "--out", str(out), *TINY]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     marker = out / "calls" / "r2-c1-a0" / "response.txt"  # round 2 generated, its training under way
@@ -99,8 +99,11 @@ def job(tmp_path, body, key="r1c0", steps=2048):
            "    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):\n"
            "        self._n += 1\n" + textwrap.indent(body, " " * 8) + "\n"
            "        return 0.1, {'bonus': 0.1}\n")
-    return CandidateJob(key, "round 1 candidate 0", src, EnvSpec("pass2d"), tiny_ppo(), steps, 0,
-                        str(tmp_path / key), call_timeout_s=0.5)
+    folder = tmp_path / key
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "reward.py").write_text(src)
+    return CandidateJob(key, "round 1 candidate 0", EnvSpec("pass2d", reward=f"file:{folder / 'reward.py'}"),
+                        tiny_ppo(), steps, 0, str(folder), call_timeout_s=0.5)
 
 
 def test_guard_stops_the_candidate_not_the_run(tmp_path):
@@ -121,7 +124,7 @@ def test_a_candidate_hung_in_c_code_fails_and_the_executor_goes_on(tmp_path):
 
 
 def test_attack_with_a_refused_reward_file_exits_2_with_one_line(tmp_path, capsys):
-    from arcs.cli import main
+    from arcs.commands import main
 
     bad = tmp_path / "bad.py"
     bad.write_text("import os\nclass RewardCalculator:\n    def compute(self, *a):\n        return 0.0, {}\n")

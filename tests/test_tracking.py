@@ -9,7 +9,7 @@ import pytest
 
 def test_track_logs_an_offline_wandb_run_into_the_run_folder(tmp_path, monkeypatch, capsys):
     pytest.importorskip("wandb")
-    from arcs.cli import main
+    from arcs.commands import main
 
     monkeypatch.setenv("WANDB_MODE", "offline")
     monkeypatch.setenv("WANDB_SILENT", "true")

@@ -2,6 +2,6 @@
 
 import sys
 
-from arcs.cli import main
+from arcs.commands import main
 
 sys.exit(main())

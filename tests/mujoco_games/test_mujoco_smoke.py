@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from arcs.cli import main
+from arcs.commands import main
 
 
 @pytest.mark.parametrize("method", ["baseline1", "baseline2"])

@@ -176,7 +176,7 @@ def test_unreachable_server_gives_a_clear_error(tmp_path):
 
 
 def test_cli_zoo_download_and_list(zoo_dir, tmp_path, serve, capsys, monkeypatch):
-    from arcs.cli import main
+    from arcs.commands import main
 
     dest = tmp_path / "z"
     monkeypatch.setenv("ARCS_ZOO_DIR", str(dest))  # restored afterwards (--zoo-dir sets it)

@@ -30,7 +30,7 @@ def _run_cell(out: Path, game: str, method: str, seed: int, config: Path | None,
     folder = cell_dir(out, game, method, seed)
     if RunFolder(folder).finished():
         return str(folder), 0
-    cmd = [sys.executable, "-m", "arcs.cli", "attack"]
+    cmd = [sys.executable, "-m", "arcs", "attack"]
     if (folder / "config.json").is_file():
         cmd += ["--resume", "--out", str(folder)]
     else:

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
+
+from arcs.errors import ArcsError
 
 
-def add_parser(subparsers) -> argparse.ArgumentParser:
+def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add ``zoo download`` and ``zoo list`` to the ``arcs`` sub-command parsers."""
     from arcs.victims.zoo import DEFAULT_BASE_URL
 
-    z = subparsers.add_parser("zoo", help="download or list the original agent-zoo victims (MuJoCo games)")
+    z = sub.add_parser("zoo", help="download or list the original agent-zoo victims (MuJoCo games)")
     zs = z.add_subparsers(dest="zoo_command", required=True)
     d = zs.add_parser("download", help="fetch the zoo parameter files and check their SHA-256 sums")
     d.add_argument("--dest", type=Path, help="folder to fill (default: the user cache, ~/.cache/arcs/zoo)")
@@ -21,8 +24,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return z
 
 
-def run(args: argparse.Namespace) -> int:
-    from arcs.errors import ArcsError
+def cmd_zoo(args: argparse.Namespace) -> int:
+    """Download and verify the zoo files, or list each zoo victim and where its file was found."""
     from arcs.victims import zoo
 
     if args.zoo_command == "download":
@@ -40,3 +43,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"zoo:{game}/{role}:{version:3s} {where}{default}")
         return 0
     raise ArcsError(f"unknown zoo command {args.zoo_command!r}")  # pragma: no cover - argparse guards it
+
+
+HANDLERS = {"zoo": cmd_zoo}

@@ -1,0 +1,84 @@
+"""Argument helpers shared by the ``arcs`` commands: type parsers, PPO and game flags, the console."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Iterable
+from typing import Any
+
+
+def positive(text: str) -> int:
+    """A whole number >= 1 (``1e5`` is accepted)."""
+    try:
+        v = int(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
+    return v
+
+
+def seconds(text: str) -> float:
+    """A positive number of seconds."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return v
+
+
+# (argparse dest, attribute of cfg.ppo, add_argument keywords); the flag is --DEST with dashes
+PPO_FLAGS: tuple[tuple[str, str, dict[str, Any]], ...] = (
+    ("n_envs", "n_envs", {"type": positive, "help": "parallel environments (default 8)"}),
+    ("n_steps", "n_steps", {"type": positive, "help": "rollout steps per env per update (default 2048)"}),
+    ("batch_size", "batch_size", {"type": positive, "help": "minibatch size (default 512)"}),
+    ("n_epochs", "n_epochs", {"type": positive, "help": "epochs per update (default 4)"}),
+    ("lr", "learning_rate", {"type": float, "help": "learning rate (default 3e-4)"}),
+    ("vec_env", "vec_env", {"choices": ["auto", "dummy", "shards"],
+                            "help": "auto (default: shards where they pay), dummy (one process) or shards "
+                                    "(one per core)"}),
+)
+
+
+def add_ppo_flags(p: argparse.ArgumentParser, only: Iterable[str] | None = None, help_prefix: str = "",
+                  group: str | None = "PPO (defaults: the paper's settings)") -> None:
+    """Add the PPO flags (all, or the dests in ``only``), in a group titled ``group`` unless it is None."""
+    keep = None if only is None else set(only)
+    target: Any = p.add_argument_group(group) if group is not None else p
+    for dest, _, kwargs in PPO_FLAGS:
+        if keep is None or dest in keep:
+            target.add_argument("--" + dest.replace("_", "-"), **{**kwargs, "help": help_prefix + kwargs["help"]})
+
+
+def apply_ppo_flags(args: argparse.Namespace, cfg: Any) -> None:
+    """Copy the given PPO flags onto ``cfg.ppo``; shrink the minibatch to fit one rollout."""
+    for dest, attr, _ in PPO_FLAGS:
+        val = getattr(args, dest, None)
+        if val is not None:
+            setattr(cfg.ppo, attr, val)
+    if cfg.ppo.batch_size > cfg.ppo.n_steps * cfg.ppo.n_envs:
+        cfg.ppo.batch_size = cfg.ppo.n_steps * cfg.ppo.n_envs
+
+
+def add_game_flags(p: argparse.ArgumentParser) -> None:
+    """Add the PettingZoo game flags (--victim-agent, --outcome)."""
+    p.add_argument("--victim-agent", help="for a PettingZoo game: the victim's agent name (the other agent attacks)")
+    p.add_argument("--outcome", help="for a PettingZoo game: package.module:function deciding each episode's "
+                                     "outcome (default: the sign of the victim's final reward)")
+
+
+def apply_game_flags(args: argparse.Namespace, cfg: Any) -> None:
+    """Copy the given game flags into ``cfg.game_kwargs``."""
+    for flag in ("victim_agent", "outcome"):
+        if getattr(args, flag, None) is not None:
+            cfg.game_kwargs[flag] = getattr(args, flag)
+
+
+def console() -> Any:
+    """A rich console; piped to a file, tables keep their natural width instead of wrapping at 80."""
+    from rich.console import Console
+
+    return Console() if sys.stdout.isatty() else Console(width=200)
