@@ -27,10 +27,10 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from arcs.evaluation.evaluate import evaluate, random_policy, zero_policy
+from arcs.evaluation.evaluate import evaluate
+from arcs.evaluation.references import reference_policy, reference_spec
 from arcs.games import make_game
 from arcs.games.base import Outcome
-from arcs.games.highway.reference import benign_policy, benign_spec
 from arcs.train.attacker_env import EnvSpec
 from arcs.victims.qnet import export_dqn
 
@@ -62,9 +62,9 @@ def measure(game_name: str, victim: str, episodes: int, seed: int) -> dict:
     """The victim's success (victim wins) against the zero, random and benign attackers."""
     spec = EnvSpec(game=game_name, victim=victim, reward="game")
     out = {}
-    for name, sp, pol in (("zero", spec, zero_policy(spec)), ("random", spec, random_policy(spec)),
-                          ("benign", benign_spec(spec), benign_policy(spec))):
-        r = evaluate(sp, pol, episodes, seed=seed, parallel=8)
+    for name in ("zero", "random", "benign"):
+        sp = reference_spec(name, spec)
+        r = evaluate(sp, reference_policy(name, sp), episodes, seed=seed, parallel=8)
         out[name] = {"victim_win_rate": r.victim_wins / r.episodes, "attack_success": r.success.value,
                      "attacker_crashes": r.attacker_crashes, "episodes": r.episodes, "reasons": r.reasons}
     return out

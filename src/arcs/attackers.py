@@ -66,8 +66,7 @@ def _batched(single: SingleAttacker) -> BatchAttacker:
 
 def _trained(model_path: Path, norm_path: Path | None, space: gym.spaces.Space, deterministic: bool,
              seed: int) -> Attacker:
-    from arcs.evaluation.evaluate import sb3_policy
-    from arcs.train.policies import attacker_function
+    from arcs.train.policies import attacker_function, sb3_policy
     from arcs.train.ppo import load_attacker
 
     try:

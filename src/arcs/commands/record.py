@@ -33,15 +33,17 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def cmd_record(args: argparse.Namespace) -> int:
     """Play the episodes and write the video; print each episode's outcome."""
-    from arcs.evaluation.evaluate import REFERENCE_ATTACKERS
     from arcs.evaluation.record import record, victim_as_attacker
+    from arcs.evaluation.references import reference_policy, reference_spec, references_for
     from arcs.methods.training import env_spec
 
     cfg, attacker = attacker_source(args)
     spec = env_spec(cfg, "game")
-    if args.opponent is not None:
-        policy = REFERENCE_ATTACKERS[args.opponent](spec) if args.opponent in REFERENCE_ATTACKERS \
-            else victim_as_attacker(args.opponent, spec, args.seed)
+    if args.opponent is not None and args.opponent in references_for(spec.make_game()):
+        spec = reference_spec(args.opponent, spec)  # e.g. the benign car: the game drives it
+        policy = reference_policy(args.opponent, spec, args.seed)
+    elif args.opponent is not None:
+        policy = victim_as_attacker(args.opponent, spec, args.seed)
     elif attacker is not None:
         policy = attacker.batch
     else:

@@ -2,19 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
 from arcs.evaluation.stats import Interval, wilson
-from arcs.games.base import Outcome
+from arcs.games.base import AttackerPolicy, Outcome
 from arcs.train.attacker_env import EnvSpec
-from arcs.victims.base import sample_uniform
-
-# A batched attacker: observations (n, d) -> actions (n, ...)
-AttackerPolicy = Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass
@@ -89,56 +84,3 @@ def evaluate(spec: EnvSpec, policy: AttackerPolicy, episodes: int = 200, seed: i
         ties=counts[Outcome.TIE], attacker_crashes=crashes, mean_length=float(np.mean(lengths)),
         mean_game_reward=float(np.mean(game_rewards)), seed=seed, reasons=reasons,
     )
-
-
-def zero_policy(spec: EnvSpec) -> AttackerPolicy:
-    """The zero-action reference attacker."""
-    space = spec.make_game().attacker_action_space
-    return lambda obs: np.zeros((len(obs), *space.shape), dtype=np.float32)
-
-
-def random_policy(spec: EnvSpec, seed: int = 0) -> AttackerPolicy:
-    """The uniformly-random reference attacker."""
-    space = spec.make_game().attacker_action_space
-    rng = np.random.default_rng(seed)
-    return lambda obs: np.stack([sample_uniform(space, rng) for _ in range(len(obs))])
-
-
-def sb3_policy(model: Any, vecnorm: Any | None, deterministic: bool = True) -> AttackerPolicy:
-    """A trained stable-baselines3 attacker (observations normalised as in training)."""
-
-    def act(obs: np.ndarray) -> np.ndarray:
-        x = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
-        actions, _ = model.predict(x, deterministic=deterministic)
-        return actions
-
-    return act
-
-
-def benign_policy(spec: EnvSpec) -> AttackerPolicy:
-    """The benign reference of the highway games (an IDM car in the attacker's seat; see
-    :mod:`arcs.games.highway.reference`): pair it with :func:`reference_spec`."""
-    from arcs.games.highway.reference import benign_policy as highway_benign
-
-    return highway_benign(spec)
-
-
-REFERENCE_ATTACKERS: dict[str, Callable[[EnvSpec], AttackerPolicy]] = {
-    "zero": zero_policy,
-    "random": random_policy,
-    "benign": benign_policy,
-}
-
-
-def references_for(game: Any) -> tuple[str, ...]:
-    """The reference attackers a game supports: zero, random and the game's own extras."""
-    return ("zero", "random", *getattr(game, "extra_references", ()))
-
-
-def reference_spec(name: str, spec: EnvSpec) -> EnvSpec:
-    """The env spec a reference attacker plays in (the benign car changes the game's drivers)."""
-    if name == "benign":
-        from arcs.games.highway.reference import benign_spec
-
-        return benign_spec(spec)
-    return spec

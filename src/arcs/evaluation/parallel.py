@@ -19,13 +19,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from arcs.evaluation.evaluate import (
-    REFERENCE_ATTACKERS,
-    AttackerPolicy,
-    EvalResult,
-    evaluate,
-    random_policy,
-)
+from arcs.evaluation.evaluate import EvalResult, evaluate
+from arcs.evaluation.references import reference_policy
+from arcs.games.base import AttackerPolicy
 from arcs.train.attacker_env import EnvSpec
 
 CHUNK = 50  # episodes per chunk
@@ -43,7 +39,7 @@ class ModelRecipe:
     deterministic: bool = True
 
     def __call__(self, start: int) -> AttackerPolicy:
-        from arcs.evaluation.evaluate import sb3_policy
+        from arcs.train.policies import sb3_policy
         from arcs.train.ppo import load_attacker
 
         model, vecnorm = load_attacker(self.model_path, self.norm_path)
@@ -58,9 +54,7 @@ class ReferenceRecipe:
     spec: EnvSpec
 
     def __call__(self, start: int) -> AttackerPolicy:
-        if self.name == "random":
-            return random_policy(self.spec, seed=start)
-        return REFERENCE_ATTACKERS[self.name](self.spec)
+        return reference_policy(self.name, self.spec, seed=start)
 
 
 @dataclass(frozen=True)

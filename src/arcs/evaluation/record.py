@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from arcs.errors import ArcsError
-from arcs.evaluation.evaluate import AttackerPolicy
+from arcs.games.base import AttackerPolicy
 from arcs.train.attacker_env import EnvSpec
 
 

@@ -84,7 +84,9 @@ def _run_on_ray(out: Path, cells: list[tuple[str, str, int]], config: Path | Non
 
     task = ray.remote(num_cpus=cpus, memory=memory_mb * 2**20, max_retries=0)(_run_cell)
     try:
-        refs = [task.remote(out.resolve(), g, m, s, config.resolve() if config else None, steps, extra_args, cpus)
+        # ray's overloads match _run_cell (8 parameters, the last defaulted) as a 7-parameter function
+        refs = [task.remote(out.resolve(), g, m, s, config.resolve() if config else None,  # type: ignore[call-arg]
+                            steps, extra_args, cpus)
                 for g, m, s in cells]
         return list(ray.get(refs))
     finally:
@@ -98,9 +100,10 @@ def collect(out: Path) -> dict[str, dict[str, list[dict[str, Any]]]]:
     for ev in sorted(out.glob("*/*/seed*/eval.json")):
         game, method = ev.parts[-4], ev.parts[-3]
         summary = json.loads(ev.read_text())
+        refs = set(summary.get("references") or ("zero", "random", "benign"))  # older eval.json: these
         for name, res in summary["results"].items():
             label = name if name not in ("attacker",) else method
-            if name in ("zero", "random", "benign"):
+            if name in refs:
                 label = f"{name} (reference)"
             table.setdefault(game, {}).setdefault(label, []).append(res)
     return table

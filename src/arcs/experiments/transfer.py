@@ -15,8 +15,8 @@ from typing import Any
 
 from arcs.errors import ArcsError
 from arcs.evaluation.cache import cached_result, reference_key
-from arcs.evaluation.evaluate import reference_spec
 from arcs.evaluation.parallel import ReferenceRecipe, evaluate_chunked, recipe_of
+from arcs.evaluation.references import reference_spec
 from arcs.reports.grid_report import cells
 from arcs.train.attacker_env import EnvSpec
 

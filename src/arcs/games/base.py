@@ -14,12 +14,38 @@ generator composes into reward code.
 from __future__ import annotations
 
 import enum
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
+
+# A batched attacker: observations (n, d) -> actions (n, ...)
+AttackerPolicy = Callable[[np.ndarray], np.ndarray]
+
+
+def zero_action(space: gym.spaces.Space) -> np.ndarray:
+    """The do-nothing action of ``space``: zeros of a Box (float32), action 0 of a Discrete."""
+    if isinstance(space, gym.spaces.Box):
+        return np.zeros(space.shape, dtype=np.float32)
+    return np.asarray(0, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class ReferenceAttacker:
+    """A fixed attacker that results are measured against, on the same episodes as the trained one.
+
+    Every game has the zero and the random attacker (:mod:`arcs.evaluation.references`); a game adds
+    its own with a ``reference_attackers()`` method (the highway games' benign car).  ``policy(space,
+    seed)`` builds the batched policy for the attacker's action space; ``game_kwargs`` are the game
+    options it plays under (a car driven by the simulator itself: ``{"attacker_driver": "idm"}``).
+    """
+
+    name: str
+    summary: str
+    policy: Callable[[gym.spaces.Space, int], AttackerPolicy]
+    game_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
 
 class Outcome(enum.StrEnum):
@@ -124,7 +150,11 @@ class CriticalDefaults:
 
 @runtime_checkable
 class Game(Protocol):
-    """A two-player world.  Implementations need not be thread-safe."""
+    """A two-player world.  Implementations need not be thread-safe.
+
+    Optional: ``reference_attackers() -> tuple[ReferenceAttacker, ...]``, the game's own reference
+    attackers beyond zero and random (evaluated beside every attacker; see ``arcs.evaluation.references``).
+    """
 
     name: str
     victim_observation_space: gym.spaces.Box

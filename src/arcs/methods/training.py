@@ -8,8 +8,10 @@ from typing import Any
 from arcs.config import AttackConfig
 from arcs.errors import ArcsError
 from arcs.evaluation.cache import cached_result, reference_key
-from arcs.evaluation.evaluate import AttackerPolicy, EvalResult, reference_spec, references_for
+from arcs.evaluation.evaluate import EvalResult
 from arcs.evaluation.parallel import ReferenceRecipe, evaluate_chunked, recipe_of
+from arcs.evaluation.references import reference_spec, references_for
+from arcs.games.base import AttackerPolicy
 from arcs.runs.folder import RunFolder
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.ppo import RewardFactory, TrainResult, save_attacker, train
@@ -64,6 +66,7 @@ def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_pa
             lambda ref=ref, name=name: evaluate_chunked(ref, ReferenceRecipe(name, ref), cfg.eval_episodes,
                                                         cfg.eval_seed, workers))
     out["results"] = {k: v.as_dict() for k, v in results.items()}
+    out["references"] = list(references)
     if references:
         out["references_from_cache"] = cached  # identical to a replay (see arcs.evaluation.cache)
     if "attacker" in results:

@@ -27,7 +27,8 @@ from arcs.evaluation.stats import mean_interval, wilson
 from arcs.reports.paper import COLUMNS, TABLE1, TABLE2
 from arcs.runs.folder import RunFolder
 
-REFERENCES = ("zero", "random", "benign")
+# eval.json names its reference attackers ("references"); older run folders did not, and had these
+LEGACY_REFERENCES = ("zero", "random", "benign")
 _STEPS = re.compile(r"^(?P<name>.+?) \((?P<steps>\d+) steps\)$")
 
 
@@ -67,14 +68,15 @@ def results(grid: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for c in grid:
         if not c["finished"]:
             continue
+        refs = set(c["eval"].get("references") or LEGACY_REFERENCES)
         for label, res in c["eval"].get("results", {}).items():
-            col, steps = (label, None) if label in REFERENCES else _column(label, c["method"])
+            col, steps = (label, None) if label in refs else _column(label, c["method"])
             rate = res["success_rate"]
             rows.append({"game": c["game"], "method": c["method"], "attacker": col,
-                         "steps": None if label in REFERENCES else steps if steps is not None else c["config"].get("steps"),
+                         "steps": None if label in refs else steps if steps is not None else c["config"].get("steps"),
                          "seed": c["seed"], "success": rate["value"], "low": rate["low"], "high": rate["high"],
                          "episodes": res["episodes"], "wins": res["attacker_wins"], "ties": res["ties"],
-                         "crashes": res["attacker_crashes"], "reference": label in REFERENCES})
+                         "crashes": res["attacker_crashes"], "reference": label in refs})
     return rows
 
 
@@ -91,7 +93,7 @@ def _final(rows: list[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, A
             if (r["steps"] or 0) == top:
                 by_seed.setdefault(r["seed"], r)
         rows_ = [by_seed[s] for s in sorted(by_seed)]
-        if key[1] in REFERENCES:  # every cell replays a reference on the same episodes: count it once
+        if rows_ and rows_[0]["reference"]:  # every cell replays a reference on the same episodes: count it once
             rows_ = list({(r["wins"], r["episodes"], r["ties"], r["crashes"]): r for r in rows_}.values())
         out[key] = rows_
     return out
@@ -122,7 +124,7 @@ def table1(final: dict[tuple[str, str], list[dict[str, Any]]], games: list[str])
 def detail(final: dict[tuple[str, str], list[dict[str, Any]]], game: str) -> list[str]:
     lines = [f"### {game}", "", "| attacker | steps | seeds | mean success [95% t-interval] | per seed [95% Wilson] | "
              "pooled [95% Wilson] | ties | attacker crashes |", "|---|---|---|---|---|---|---|---|"]
-    keys = sorted((k for k in final if k[0] == game), key=lambda k: (k[1] not in REFERENCES, k[1]))
+    keys = sorted((k for k in final if k[0] == game), key=lambda k: (not final[k][0]["reference"], k[1]))
     for _, att in keys:
         rs = final[(game, att)]
         m = mean_interval([r["success"] for r in rs], bounds=(0.0, 1.0))
@@ -230,7 +232,7 @@ def plot_bars(final: dict[tuple[str, str], list[dict[str, Any]]], game: str, pat
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    keys = sorted((k for k in final if k[0] == game), key=lambda k: (k[1] not in REFERENCES, k[1]))
+    keys = sorted((k for k in final if k[0] == game), key=lambda k: (not final[k][0]["reference"], k[1]))
     if not keys:
         return False
     names, means, lows, highs, paper = [], [], [], [], []

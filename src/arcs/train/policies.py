@@ -1,4 +1,4 @@
-"""Fast single-observation callables for trained attackers (used inside other environments)."""
+"""Trained attackers as callables: batched (evaluation) and fast single-observation ones (inside other envs)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,20 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from arcs.games.base import zero_action
+
 SingleAttacker = Callable[[np.ndarray], np.ndarray]
+
+
+def sb3_policy(model: Any, vecnorm: Any | None, deterministic: bool = True) -> Callable[[np.ndarray], np.ndarray]:
+    """A trained stable-baselines3 attacker on one observation or a batch (normalised as in training)."""
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        x = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
+        actions, _ = model.predict(x, deterministic=deterministic)
+        return actions
+
+    return act
 
 
 def attacker_function(model: Any | None, vecnorm: Any | None, space: gym.spaces.Space,
@@ -19,7 +32,7 @@ def attacker_function(model: Any | None, vecnorm: Any | None, space: gym.spaces.
     call); others fall back to ``model.predict``.
     """
     if model is None:
-        zero = np.zeros(space.shape, dtype=np.float32) if isinstance(space, gym.spaces.Box) else np.int64(0)
+        zero = zero_action(space)
         return lambda obs: zero
     if isinstance(space, gym.spaces.Box):
         from arcs.victims.mlp import export_sb3_policy
@@ -27,9 +40,4 @@ def attacker_function(model: Any | None, vecnorm: Any | None, space: gym.spaces.
         policy = export_sb3_policy(model, vecnorm, {})
         rng = None if deterministic else np.random.default_rng(seed)
         return lambda obs: policy.action(obs, rng)
-
-    def predict(obs: np.ndarray) -> np.ndarray:
-        x = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
-        return model.predict(x, deterministic=deterministic)[0]
-
-    return predict
+    return sb3_policy(model, vecnorm, deterministic)

@@ -24,6 +24,7 @@ from arcs.games.base import (
     GameDescription,
     ObsField,
     Outcome,
+    ReferenceAttacker,
     StepResult,
 )
 from arcs.games.highway.scenario import ACTIONS, FEATURES, VEHICLES_SEEN, action_index
@@ -52,11 +53,16 @@ class HighwayGame:
     name = "highway"
     env_class: type
     default_victim = "rule:idm"
-    extra_references = ("benign",)  # reference attackers beyond zero and random (see reference.py)
     special_lane_text = "special lane"
     goal_x = 370.0  # metres along the road that count as the end of the scenario
     goal_ref_x = 310.0  # what own_goal_distance measures to
     title = "highway"
+
+    def reference_attackers(self) -> tuple[ReferenceAttacker, ...]:
+        """Beyond zero and random: the benign car (see :mod:`arcs.games.highway.reference`)."""
+        from arcs.games.highway.reference import BENIGN
+
+        return (BENIGN,)
 
     def __init__(self, victim_driver: str = "policy", attacker_driver: str = "policy",
                  background_vehicles: int | None = None, **config: Any) -> None:
