@@ -34,6 +34,7 @@ def cmd_games(args: argparse.Namespace) -> int:
             text = stored_description(args.name) if entry is not None and entry.extra else None
             if text is None:
                 raise
+            assert entry is not None  # a stored description is looked up for an entry only
             print(text.rstrip())
             print(f"\n(to play it: pip install 'arcs[{entry.extra}]'; {exc})")
         return 0

@@ -18,10 +18,11 @@ Budgets, returns and the convergence rule: :class:`arcs.critical.settings.MaskSe
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -59,7 +60,8 @@ class MaskEnv(gym.Env):
         self.action_space = gym.spaces.Discrete(2)
         self.step_cost = 0.0
         self.rng = np.random.default_rng(seed)
-        self._vobs = self._aobs = None
+        self._vobs: np.ndarray | None = None
+        self._aobs: np.ndarray | None = None
         self._n = 0
         self._ret = 0.0
 
@@ -116,7 +118,9 @@ class MaskPolicy:
         x = np.atleast_2d(np.asarray(obs, dtype=np.float32))
         with torch.no_grad():
             t = torch.as_tensor(self._norm(x))
-            probs = self.model.policy.get_distribution(t).distribution.probs[:, 0]
+            # pi_M acts in Discrete(2): SB3 annotates .distribution for every kind of distribution
+            dist = cast(torch.distributions.Categorical, self.model.policy.get_distribution(t).distribution)
+            probs = dist.probs[:, 0]
         return probs.cpu().numpy()
 
     def fast(self) -> Callable[[np.ndarray], float]:
@@ -216,8 +220,8 @@ class _DualCallback(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
-        row: dict[str, float] = {"timesteps": int(self.num_timesteps), "episodes": len(self._ns),
-                                 "step_cost": self.cost}
+        row: dict[str, Any] = {"timesteps": int(self.num_timesteps), "episodes": len(self._ns),
+                               "step_cost": self.cost}
         if self._ns:
             self.mean_n = float(np.mean(self._ns))
             row.update(mean_n=self.mean_n, victim_return=float(np.mean(self._rets)),
@@ -285,7 +289,7 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, duals: DualState, ppo: P
     game = spec.make_game()
     expected_len = float(game.max_steps)
     mppo = settings.ppo(ppo)
-    envs = DummyVecEnv([lambda i=i: MaskEnv(spec, attacker, settings.dense_reward, seed=seed * 1000 + i)
+    envs = DummyVecEnv([functools.partial(MaskEnv, spec, attacker, settings.dense_reward, seed=seed * 1000 + i)
                         for i in range(mppo.n_envs)])
     venv = normalise(envs, mppo)  # the attacker's PPO settings, normalisation included
     if previous is None:
@@ -294,7 +298,8 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, duals: DualState, ppo: P
         p0 = init_perturb_prob if init_perturb_prob is not None else \
             float(np.clip(0.5 * (duals.c1 + duals.c2) / expected_len, 0.005, 0.5))
         with torch.no_grad():
-            model.policy.action_net.bias.copy_(torch.tensor([np.log(p0), np.log(1 - p0)]))
+            # action_net is an nn.Linear; torch types Module attributes as Tensor | Module
+            cast(torch.nn.Linear, model.policy.action_net).bias.copy_(torch.tensor([np.log(p0), np.log(1 - p0)]))
         mean_n0 = p0 * expected_len
         budget = updates if updates is not None else settings.updates
     else:

@@ -74,6 +74,7 @@ def play(arena: Arena, attacker: SingleAttacker, rule: PerturbRule, seed: int, k
         vobs, aobs = res.victim_obs, res.attacker_obs
         t += 1
         if res.done:
+            assert res.outcome is not None  # set exactly when done
             return Episode(res.outcome, n, t, seen)
 
 
@@ -95,13 +96,18 @@ def _random_steps(count: int, length: int, rng: np.random.Generator) -> set[int]
     return set(rng.choice(length, size=min(count, length), replace=False).tolist()) if count > 0 else set()
 
 
+def _at_steps(steps: set[int]) -> PerturbRule:
+    """The rule that perturbs exactly the steps in ``steps``."""
+    return lambda t, obs, rng: t in steps
+
+
 def _matched_random(arena: Arena, attacker: SingleAttacker, seeds: list[int], counts: list[int],
                     lengths: list[int]) -> Condition:
     """Episode k perturbs ``counts[k]`` steps chosen uniformly among the first ``lengths[k]``."""
     out = []
     for s, n, length in zip(seeds, counts, lengths, strict=True):
         chosen = _random_steps(n, length, np.random.default_rng(s + 3))
-        out.append(play(arena, attacker, lambda t, o, rng, c=chosen: t in c, s))
+        out.append(play(arena, attacker, _at_steps(chosen), s))
     return Condition(out)
 
 
@@ -133,7 +139,7 @@ def dose_response(arena: Arena, attacker: SingleAttacker, prob: Callable[[np.nda
     scores = np.concatenate([[prob(o) for o in e.victim_obs] for e in none.episodes])
     ranked = np.sort(scores)[::-1]
     lengths = [e.length for e in none.episodes]
-    rows = []
+    rows: list[dict[str, Any]] = []
     for n in doses:
         if n == 0:
             base = none.as_dict()

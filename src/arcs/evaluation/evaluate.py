@@ -48,10 +48,11 @@ def evaluate(spec: EnvSpec, policy: AttackerPolicy, episodes: int = 200, seed: i
     """
     n_slots = max(1, min(parallel, episodes))
     envs = [spec.make() for _ in range(n_slots)]
-    obs = [None] * n_slots
+    obs: list[Any] = [None] * n_slots
     next_ep = 0
     counts = {o: 0 for o in Outcome}
-    crashes, lengths, game_rewards, reasons = 0, [], [], {}
+    crashes, lengths, game_rewards = 0, [], []
+    reasons: dict[str, int] = {}
 
     def start(slot: int) -> bool:
         nonlocal next_ep

@@ -27,7 +27,7 @@ def record(spec: EnvSpec, policy: AttackerPolicy, path: Path, episodes: int = 1,
     env = spec.make()
     legend = getattr(env.game, "render_legend", None) or "attacker vs victim"
     victim = spec.victim or env.game.default_victim
-    frames: list[np.ndarray] = []
+    frames: list[Any] = []  # RGB frames (imageio's stubs want a list of its own array-like type)
     outcomes = []
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed + ep)

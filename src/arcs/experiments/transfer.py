@@ -10,6 +10,7 @@ with the values and intervals) and ``transfer.csv``.
 from __future__ import annotations
 
 import csv
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -50,8 +51,8 @@ def transfer_matrix(out: Path, victims: dict[str, list[str]], episodes: int = 10
             spec = EnvSpec(game, victim=victim, reward="game")
             ref = reference_spec("zero", spec)
             res, _ = cached_result(reference_key(ref, "zero", episodes, seed),
-                                   lambda ref=ref: evaluate_chunked(ref, ReferenceRecipe("zero", ref), episodes,
-                                                                    seed, workers))
+                                   partial(evaluate_chunked, ref, ReferenceRecipe("zero", ref), episodes, seed,
+                                           workers))
             rows.append(_row(game, "zero (reference)", victim, res))
             for c in mine:
                 att = resolve_attacker(c["folder"], g)

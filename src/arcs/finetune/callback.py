@@ -28,7 +28,7 @@ and the last ``keep`` transitions are kept for the warm start of P~ and pi~_O
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import torch
@@ -36,6 +36,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from arcs.finetune.models import AuxiliaryModels, action_features
 from arcs.finetune.reward import diagnostics, fine_tune_terms
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
 
 class RunningScale:
@@ -101,7 +104,7 @@ class CriticalStateCallback(BaseCallback):
         return True
 
     def _on_rollout_end(self) -> None:
-        buf = self.model.rollout_buffer
+        buf = cast("OnPolicyAlgorithm", self.model).rollout_buffer  # fine-tuning runs PPO
         steps, n_envs = len(self._buf), buf.n_envs
         vo = np.stack([b[0] for b in self._buf])  # (T, E, d)
         va = np.stack([b[1] for b in self._buf])
@@ -165,6 +168,7 @@ class CriticalStateCallback(BaseCallback):
         valid = np.zeros((steps, n_envs), dtype=bool)
         valid[:-1] = ~done[:-1]
         target = action_features(self.models.victim_space, flat(next_act))
+        assert self.prob_perturb is not None  # the caller checks it
         mask_prob = np.asarray(self.prob_perturb(flat(vn))).reshape(steps, n_envs)
         shape = (steps, n_envs, -1)
         terms = fine_tune_terms(pred_next.reshape(shape), pred_next0.reshape(shape), vn, pred_act.reshape(shape),

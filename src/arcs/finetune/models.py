@@ -11,6 +11,7 @@ actions are one-hot encoded.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import gymnasium as gym
 import numpy as np
@@ -24,11 +25,15 @@ def action_features(space: gym.spaces.Space, actions: np.ndarray) -> np.ndarray:
         idx = np.asarray(actions, dtype=np.int64).reshape(-1) - space.start
         return np.eye(space.n, dtype=np.float32)[idx]
     a = np.asarray(actions, dtype=np.float32).reshape(len(actions), -1)
-    return np.clip(a, space.low, space.high).astype(np.float32)
+    box = cast(gym.spaces.Box, space)
+    return np.clip(a, box.low, box.high).astype(np.float32)
 
 
 def action_dim(space: gym.spaces.Space) -> int:
-    return int(space.n) if isinstance(space, gym.spaces.Discrete) else int(np.prod(space.shape))
+    if isinstance(space, gym.spaces.Discrete):
+        return int(space.n)
+    assert space.shape is not None, f"{space} has no shape"
+    return int(np.prod(space.shape))
 
 
 class _Standardiser:

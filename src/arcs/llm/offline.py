@@ -287,6 +287,7 @@ class OfflineBackend:
         if best_design is None:
             design = initial_design(feats, request.candidate, seed)
         else:
+            assert request.best is not None  # best_design was read from it
             design = refine_design(best_design, request.best.feedback, feats, request.candidate, seed)
             design["notes"] = [f"round {request.round}, refined from {request.best.label}", *design["notes"]]
         code = write_code(design, feats, dim)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, Self, TypeVar
 
 from arcs.config import AttackConfig
 from arcs.errors import ArcsError
@@ -67,7 +67,7 @@ class SearchSettings(MethodSettings):
     ray_address: str | None = None
     llm_settings: dict[str, Any] = field(default_factory=dict)  # fields of arcs.llm.registry.LLMSettings
 
-    def resolve(self, cfg: AttackConfig) -> SearchSettings:
+    def resolve(self, cfg: AttackConfig) -> Self:
         out = dataclasses.replace(self)
         if out.search_steps is None:
             out.search_steps = max(cfg.steps // 4, 1)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -63,8 +64,7 @@ def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_pa
         ref = reference_spec(name, spec)
         results[name], cached[name] = cached_result(
             reference_key(ref, name, cfg.eval_episodes, cfg.eval_seed),
-            lambda ref=ref, name=name: evaluate_chunked(ref, ReferenceRecipe(name, ref), cfg.eval_episodes,
-                                                        cfg.eval_seed, workers))
+            partial(evaluate_chunked, ref, ReferenceRecipe(name, ref), cfg.eval_episodes, cfg.eval_seed, workers))
     out["results"] = {k: v.as_dict() for k, v in results.items()}
     out["references"] = list(references)
     if references:

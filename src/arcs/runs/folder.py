@@ -124,11 +124,14 @@ class RunFolder:
         return read_json(self.path / "config.json")
 
     def set_status(self, state: str, **extra: Any) -> None:
+        """Record the folder's state (``running``, ``finished``, ``failed``, ...) with its details
+        (e.g. ``error``); the details of an earlier state are dropped, its history is kept."""
         status_path = self.path / "status.json"
-        status = read_json(status_path) if status_path.is_file() else {"created": time.time()}
-        status.update(state=state, updated=time.time(), **extra)
-        status.setdefault("history", []).append({"state": state, "time": time.time()})
-        write_json(status_path, status)
+        old: dict[str, Any] = read_json(status_path) if status_path.is_file() else {}
+        now = time.time()
+        history = [*old.get("history", []), {"state": state, "time": now}]
+        write_json(status_path, {"created": old.get("created", now), "state": state, "updated": now, **extra,
+                                 "history": history})
 
     def status(self) -> dict[str, Any]:
         p = self.path / "status.json"

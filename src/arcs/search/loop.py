@@ -13,7 +13,6 @@ rate decides, recorded as a fallback).  The final incumbent is saved as
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,7 +30,7 @@ from arcs.llm.parsing import ParseError, extract_code, parse_choice
 from arcs.llm.prompts import PromptBuilder, Templates
 from arcs.llm.registry import make_backend
 from arcs.rewards.sandbox.policy import in_process_allowed, unsafe_in_process
-from arcs.runs.folder import package_versions, write_json
+from arcs.runs.folder import RunFolder, package_versions, write_json
 from arcs.search.config import SearchConfig
 from arcs.search.executors import Executor, make_executor
 from arcs.search.feedback import as_markdown, final_win_rate
@@ -125,7 +124,7 @@ class RewardSearch:
         return self._executor
 
     def _status(self, state: str, **extra: Any) -> None:
-        write_json(self.folder.path / "status.json", {"state": state, "time": time.time(), **extra})
+        RunFolder(self.folder.path).set_status(state, **extra)  # the one status writer of run folders
 
     # -- backend calls, recorded -----------------------------------------------------------------
     def _ask(self, call_id: str, request: GenerationRequest | EvaluationRequest) -> LLMReply:
@@ -274,12 +273,13 @@ class RewardSearch:
         saved = self.folder.read(path)
         if saved is not None:
             return saved
-        entries = [{"key": c.key, "label": c.label, "code": c.code, "view": c.view()} for c in cands]
+        entries: list[dict[str, Any]] = [{"key": c.key, "label": c.label, "code": c.code, "view": c.view()}
+                                         for c in cands]
         if incumbent is not None:
             inc_view = CandidateView(f"{incumbent['label']} (best so far)", incumbent["code"], incumbent["feedback"])
             entries.append({"key": incumbent["key"], "label": incumbent["label"], "code": incumbent["code"],
                             "view": inc_view})
-        views = [e["view"] for e in entries]
+        views: list[CandidateView] = [e["view"] for e in entries]
         call_id = f"r{rnd}-eval"
         req = EvaluationRequest(call_id, rnd, self.prompts.system, self.prompts.evaluation(views), views,
                                 seed=self.cfg.seed * 1000 + 10 * rnd)

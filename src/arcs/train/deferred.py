@@ -13,13 +13,16 @@ is the training an immediate reward gives, to the bit.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from arcs.errors import ArcsError
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
 
 class RewardNormalize(VecNormalize):
@@ -93,7 +96,7 @@ class DeferredRewards(BaseCallback):
 
     def _on_rollout_end(self) -> None:
         rewards, dones, _ = self.raw.resolve()  # type: ignore[attr-defined]
-        buf = self.model.rollout_buffer
+        buf = cast("OnPolicyAlgorithm", self.model).rollout_buffer  # deferred rewards: on-policy only
         if rewards.shape != buf.rewards.shape:
             raise ArcsError(f"deferred rewards of shape {rewards.shape} for a rollout of {buf.rewards.shape}")
         # the buffer holds 0.0 where a reward is due, plus SB3's bootstrap of truncated episodes

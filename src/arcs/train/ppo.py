@@ -100,6 +100,7 @@ def step_cost(spec: EnvSpec, steps: int = 64) -> float:
 
     env = dataclasses.replace(spec, reward="sparse").make(seed=0)  # the game and victim, not the reward
     try:
+        assert env.action_space.shape is not None
         a = np.zeros(env.action_space.shape, dtype=np.float32)
         for _ in range(8):
             if env.step(a)[2]:
@@ -188,6 +189,7 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
         raw = wrap_venv(raw)
     tb = run.tensorboard if run is not None else None
     if latest is not None:
+        assert run is not None and ckpt_dir is not None  # the checkpoint was read from the run folder
         ckpt = ckpt_dir / latest["model"]
         vecnorm = RewardNormalize.adopt(VecNormalize.load(str(ckpt_dir / latest["vecnormalize"]), raw)) \
             if latest["vecnormalize"] else normalise(raw, ppo)

@@ -60,7 +60,8 @@ register_scheme("builtin", "victims trained and shipped by arcs: builtin:NAME", 
 register_scheme("sb3", "a stable-baselines3 / sb3-contrib model: sb3:MODEL.zip[?norm=VECNORMALIZE.pkl][&algo=NAME]",
                 _sb3)
 register_scheme("random", "uniformly random actions", lambda a, g, s, seed: RandomVictim(g.victim_action_space, seed))
-register_scheme("zero", "the zero action every step", lambda a, g, s, seed: ZeroVictim(g.victim_action_space))
+register_scheme("zero", "the zero action every step",
+                lambda a, g, s, seed: ZeroVictim(g.victim_action_space))
 
 
 def _lazy_scheme(module: str, attr: str, extra: str | None = None) -> SchemeLoader:

@@ -7,6 +7,8 @@ from typing import Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
+from arcs.games.base import zero_action
+
 
 @runtime_checkable
 class Victim(Protocol):
@@ -37,9 +39,9 @@ class Victim(Protocol):
 class ZeroVictim:
     """Always the zero action (a do-nothing player)."""
 
-    def __init__(self, action_space: gym.spaces.Box) -> None:
+    def __init__(self, action_space: gym.spaces.Space) -> None:
         self.name = "zero"
-        self._zero = np.zeros(action_space.shape, dtype=np.float32)
+        self._zero = zero_action(action_space)
 
     def reset(self, seed: int | None = None) -> None:
         pass

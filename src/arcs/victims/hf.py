@@ -70,8 +70,8 @@ def _pick_model(folder: Path, file: str | None, repo_name: str, spec: str) -> Pa
         path = folder / file
         if path.is_file():
             return path
-        zips = ", ".join(p.name for p in _root_zips(folder))
-        raise ArcsError(f"victim {spec}: the repo has no file {file}" + (f"; its model zips: {zips}" if zips else ""))
+        names = ", ".join(p.name for p in _root_zips(folder))
+        raise ArcsError(f"victim {spec}: the repo has no file {file}" + (f"; its model zips: {names}" if names else ""))
     if (folder / f"{repo_name}.zip").is_file():
         return folder / f"{repo_name}.zip"
     args = read_zoo_yaml(folder / "args.yml") if (folder / "args.yml").is_file() else {}

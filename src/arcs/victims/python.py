@@ -153,7 +153,8 @@ def load_python_victim(arg: str, game: Any, stochastic: bool = False, seed: int 
                         "(a function, a class, or an object with __call__ or act)")
     victim = PythonVictim(obj, spec, game.victim_action_space)
     spaces = [getattr(obj, k, None) for k in ("observation_space", "action_space")]
-    check_spaces(spec, game, *(s if isinstance(s, gym.spaces.Space) else None for s in spaces))
+    obs_space, act_space = (s if isinstance(s, gym.spaces.Space) else None for s in spaces)
+    check_spaces(spec, game, obs_space, act_space)
     if victim.stateful and not victim.own_query:
         try:
             probe = copy.deepcopy(obj)

@@ -18,12 +18,15 @@ import pickle
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from arcs.errors import ArcsError
 from arcs.victims.files import check_spaces, conform_action
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 # rl-baselines3-zoo's algorithm names -> (package, class).  Class names work as names too.
 ALGOS: dict[str, tuple[str, str]] = {
@@ -54,7 +57,7 @@ CUSTOM_OBJECTS: dict[str, Any] = {
 }
 
 
-def algo_class(name: str) -> type:
+def algo_class(name: str) -> type[BaseAlgorithm]:
     """The algorithm class for an rl-zoo3 name or a class name (case-insensitive)."""
     try:
         package, cls = _BY_NAME[name.strip().lower()]

@@ -187,6 +187,7 @@ class ZooPolicy:
             h = np.tanh(h @ self.w2 + self.b2)
             new_state = None
         else:
+            assert state is not None, "the LSTM victim needs its state (initial_state())"
             xh = np.empty(256, dtype=np.float32)
             np.maximum(x @ self.w1 + self.b1, 0.0, out=xh[:128])
             xh[128:] = state[128:]

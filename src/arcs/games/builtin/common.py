@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 
@@ -98,7 +100,7 @@ class DiscGame:
         outcome, why = self._judge()
         done = outcome is not None
         rewards = self._rewards(before, acts, outcome)
-        info = {"t": self.t}
+        info: dict[str, Any] = {"t": self.t}
         if done:
             info["reason"] = why
         return StepResult(
@@ -119,6 +121,20 @@ class DiscGame:
 
     def close(self) -> None:
         pass
+
+    # -- what subclasses implement -------------------------------------------------------------
+    def _spawn(self) -> np.ndarray:  # pragma: no cover - subclasses override
+        raise NotImplementedError
+
+    def _observe(self, i: int) -> np.ndarray:  # pragma: no cover - subclasses override
+        raise NotImplementedError
+
+    def _judge(self) -> tuple[Outcome | None, str]:  # pragma: no cover - subclasses override
+        raise NotImplementedError
+
+    def _rewards(self, before: np.ndarray, acts: np.ndarray,
+                 outcome: Outcome | None) -> np.ndarray:  # pragma: no cover - subclasses override
+        raise NotImplementedError
 
     # -- helpers for subclasses ----------------------------------------------------------------
     def _player_block(self, i: int) -> list[np.ndarray]:

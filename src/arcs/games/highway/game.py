@@ -57,6 +57,11 @@ class HighwayGame:
     goal_x = 370.0  # metres along the road that count as the end of the scenario
     goal_ref_x = 310.0  # what own_goal_distance measures to
     title = "highway"
+    # the scenario's own text, set by each subclass (merge.py, exit.py, cutin.py)
+    task_text: str
+    task_rules_text: str
+    attacker_role: str
+    victim_role: str
 
     def reference_attackers(self) -> tuple[ReferenceAttacker, ...]:
         """Beyond zero and random: the benign car (see :mod:`arcs.games.highway.reference`)."""

@@ -20,7 +20,7 @@ fast path the games use.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -29,6 +29,12 @@ from highway_env.vehicle.controller import MDPVehicle
 
 from arcs.games.highway.observation import kinematics
 from arcs.games.highway.road import FastRoadNetwork
+
+if TYPE_CHECKING:
+    # The mixin is only ever combined with a highway-env env (untyped: seen as Any here).
+    from highway_env.envs.common.abstract import AbstractEnv as _ScenarioBase
+else:
+    _ScenarioBase = object
 
 # The games' action order: IDLE first, so the all-zero action is "keep lane and speed".
 ACTIONS = ("IDLE", "LANE_LEFT", "LANE_RIGHT", "FASTER", "SLOWER")
@@ -91,7 +97,7 @@ def scenario_config(y_range: float, target_speeds: list[float], duration: float,
     return cfg
 
 
-class TwoCarScenario:
+class TwoCarScenario(_ScenarioBase):
     """Mixin for a highway-env env with a victim (vehicle 0) and an attacker (vehicle 1).
 
     Subclasses implement ``_spawn_pair()`` -> ((victim lane, s, speed, route),

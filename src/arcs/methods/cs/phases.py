@@ -13,7 +13,7 @@ import pickle
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -74,7 +74,8 @@ class CSRun:
         space = self.game.attacker_action_space
         if isinstance(space, gym.spaces.Discrete):
             return np.asarray(space.start)
-        return np.clip(np.zeros(space.shape, dtype=np.float32), space.low, space.high)
+        box = cast(gym.spaces.Box, space)
+        return np.clip(np.zeros(box.shape, dtype=np.float32), box.low, box.high)
 
     def attacker(self, files: AttackerFiles) -> SingleAttacker:
         """A saved attacker as a fast single-observation callable."""
@@ -206,7 +207,7 @@ def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[s
         # so the initial mask (validated against the pre-trained attacker) is left as it was
         latest = _load_mask(ft.path, "mask_latest") if (ft.path / "mask_latest_duals.json").is_file() \
             else _load_mask(initial.folder.path, "mask")
-        state = {"result": latest, "refits": int(ft.read("refits.json")["refits"])
+        state: dict[str, Any] = {"result": latest, "refits": int(ft.read("refits.json")["refits"])
                  if (ft.path / "refits.json").is_file() else 0}
 
         def refit(model: Any):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Self
 
 from arcs.config import AttackConfig, PPOConfig
 from arcs.critical.settings import MaskSettings
@@ -44,7 +45,7 @@ class CSSettings(MethodSettings):
     validation_episodes: int = 200
     validation_doses: bool = True  # the dose-response table
 
-    def resolve(self, cfg: AttackConfig) -> CSSettings:
+    def resolve(self, cfg: AttackConfig) -> Self:
         out = dataclasses.replace(self)
         # The fine-tuning budget defaults to half the pre-training budget (the paper gives none).
         if out.finetune_steps is None:

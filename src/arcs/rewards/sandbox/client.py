@@ -438,7 +438,8 @@ class RewardWorker:
         """Answer a victim query from the worker with the real victim (trusted code, checked input)."""
         i = msg.get("query")
         try:
-            if type(i) is not int or not 0 <= i < self.n or self.victim_queries[i] is None:
+            query = self.victim_queries[i] if type(i) is int and 0 <= i < self.n else None
+            if query is None:
                 raise ValueError("no victim to query")
             dtype, shape, data = msg.get("dtype"), msg.get("shape"), msg.get("data")
             if dtype not in _QUERY_DTYPES or type(shape) is not list or not all(type(d) is int and d >= 0
@@ -446,7 +447,7 @@ class RewardWorker:
                 raise ValueError("the observation must be a float or int array")
             raw = bytes.fromhex(data) if type(data) is str else b""
             obs = np.frombuffer(raw, dtype=np.dtype(dtype)).reshape(shape).copy()
-            reply: tuple[str, Any] = ("answer", np.asarray(self.victim_queries[i](obs)))
+            reply: tuple[str, Any] = ("answer", np.asarray(query(obs)))
         except Exception as exc:  # noqa: BLE001 - a bad query fails inside the reward code, not here
             reply = ("refused", _clean(f"{type(exc).__name__}: {exc}", 200))
         self._send(reply)

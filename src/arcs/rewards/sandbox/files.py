@@ -55,7 +55,11 @@ def validation_transitions(game_name: str, victim: str | None, seed: int = 0, n_
     vobs = int(g.victim_observation_space.shape[0])
     space = g.attacker_action_space
     n_actions = int(space.n) if hasattr(space, "n") else None
-    act = int(np.prod(space.shape)) if n_actions is None else 0
+    if n_actions is None:
+        assert space.shape is not None, f"{space} has no shape"
+        act = int(np.prod(space.shape))
+    else:
+        act = 0
     g.close()
     return synthetic_transitions(obs, vobs, act, seed, n_actions) + record_transitions(game_name, victim, n_recorded, seed)
 

@@ -234,7 +234,7 @@ def _check_node(node: ast.AST, self_attrs: set[str]) -> None:
     for kind, why in _REFUSED_NODES.items():
         if isinstance(node, kind):
             raise _fail(node, why)
-    if isinstance(node, ast.Try) or type(node).__name__ == "TryStar":
+    if isinstance(node, ast.Try | ast.TryStar):
         if node.finalbody:
             raise _fail(node, "'finally' blocks")
         for h in node.handlers:

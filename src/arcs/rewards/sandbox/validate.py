@@ -19,6 +19,7 @@ run ``timeout_s`` of wall-clock time, after which the worker is killed.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -82,6 +83,7 @@ def record_transitions(game_name: str, victim: str | None, n: int = 400, seed: i
         res = game.step(vic.act(v_obs), a.astype(space.dtype))
         step += 1
         if res.done:
+            assert res.outcome is not None  # set exactly when done
             eps += 1
             wins += res.outcome.value == "attacker_win"
         out.append(Transition(a_obs, res.attacker_obs, a, victory_status(res.outcome), res.victim_obs,
@@ -122,7 +124,8 @@ class _LazyVictim:
     """The victim's black-box query, loaded in the parent on the first query (trusted code)."""
 
     def __init__(self, game: str | None, victim: str | None) -> None:
-        self.game, self.victim, self._fn = game, victim, None
+        self.game, self.victim = game, victim
+        self._fn: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         if self.game is None:

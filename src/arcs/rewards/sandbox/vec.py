@@ -70,10 +70,10 @@ class BatchedRewardVecEnv(VecEnvWrapper):
             rews[i] = r
             self._tallies[i].add(r, comps)
             self._lengths[i] += 1
-        for i in np.flatnonzero(dones):
-            self._tallies[i].close(infos[i], self._lengths[i])
-            self._tallies[i] = EpisodeTally()
-            self._lengths[i] = 0
+        for e in np.flatnonzero(dones):
+            self._tallies[e].close(infos[e], self._lengths[e])
+            self._tallies[e] = EpisodeTally()
+            self._lengths[e] = 0
         return obs, rews, dones, infos
 
     @property
@@ -100,12 +100,12 @@ class BatchedRewardVecEnv(VecEnvWrapper):
                 rewards[t, i] = r
                 self._tallies[i].add(r, comps)
                 self._lengths[i] += 1
-            for i in np.flatnonzero(step_dones):
-                self._tallies[i].close(infos[i], self._lengths[i])
-                records.append((t, int(i), {"episode": infos[i]["episode"],
-                                            "episode_components": infos[i]["episode_components"]}))
-                self._tallies[i] = EpisodeTally()
-                self._lengths[i] = 0
+            for e in np.flatnonzero(step_dones):
+                self._tallies[e].close(infos[e], self._lengths[e])
+                records.append((t, int(e), {"episode": infos[e]["episode"],
+                                            "episode_components": infos[e]["episode_components"]}))
+                self._tallies[e] = EpisodeTally()
+                self._lengths[e] = 0
         return rewards, dones, records
 
     def close_rewards(self) -> None:

@@ -235,8 +235,8 @@ class _Worker:
                 self.instances = [self._instantiate(source, check=gate) for _ in range(n)]
             except BaseException as exc:  # noqa: BLE001 - RewardRejected carries the loading error
                 return self._fail(exc, "load")
-            self._queries = [self._query(i) for i in range(n)]
-            self._calls = [0] * n
+            self._queries: list[Any] = [self._query(i) for i in range(n)]
+            self._calls: list[int] = [0] * n
             self._last_keys: list[Any] = [None] * n
             return {"loaded": n}
         return {"error": f"unknown operation {op!r}", "kind": "Protocol", "where": "protocol"}
