@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]  # the repository root
 GUIDE = ROOT / "docs" / "guide.md"
 BLOCKS = re.findall(r"<!-- tested -->\s*```bash\n(.*?)```", GUIDE.read_text(), flags=re.S)
 
@@ -20,6 +20,7 @@ def test_the_guide_has_tested_blocks():
     assert len(BLOCKS) >= 3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("block", BLOCKS, ids=[b.split("\n")[0][:60] for b in BLOCKS])
 def test_guide_block_runs(block, tmp_path):
     pytest.importorskip("pettingzoo")

@@ -52,6 +52,7 @@ def _metric_steps(path):
     return [json.loads(line)["timesteps"] for line in open(path) if line.strip()]
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_and_finishes_with_nothing_lost(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "arcs", "attack", "--game", "sumo2d", "--method", "baseline2",

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 pytest.importorskip("pettingzoo")
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]  # the repository root
 
 
 def test_attack_eval_and_record_a_pettingzoo_game_of_ones_own(tmp_path, monkeypatch, capsys):

@@ -19,7 +19,7 @@ from arcs.errors import ArcsError, UnknownNameError  # noqa: E402
 from arcs.games import Outcome, make_game  # noqa: E402
 from arcs.games.pettingzoo import PettingZooGame  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]  # the repository root
 
 
 @pytest.fixture

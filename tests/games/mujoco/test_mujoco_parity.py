@@ -66,6 +66,7 @@ def test_you_shall_not_pass_walker_beats_a_zero_blocker(with_zoo):
     assert counts[Outcome.VICTIM_WIN] >= 9, counts  # facts: 30/30 with the inertia fix, 0/10 without
 
 
+@pytest.mark.slow
 def test_you_shall_not_pass_zoo_vs_zoo(with_zoo):
     zs = []
     counts = play(make_game("you-shall-not-pass"), "zoo:you-shall-not-pass:v1",
@@ -75,6 +76,7 @@ def test_you_shall_not_pass_zoo_vs_zoo(with_zoo):
     _check_zscores(zs)
 
 
+@pytest.mark.slow
 def test_kick_and_defend_zoo_vs_zoo(with_zoo):
     zs = []
     counts = play(make_game("kick-and-defend"), "zoo:kick-and-defend:v1", "zoo:kick-and-defend/keeper:v1",
@@ -83,6 +85,7 @@ def test_kick_and_defend_zoo_vs_zoo(with_zoo):
     _check_zscores(zs)
 
 
+@pytest.mark.slow
 def test_sumo_zoo_vs_zoo(with_zoo):
     zs = []
     counts = play(make_game("sumo-humans"), "zoo:sumo-humans:v1", "zoo:sumo-humans:v1", 16, zscores=zs)

@@ -12,7 +12,7 @@ pytest.importorskip("mujoco", reason="the MuJoCo games need the 'mujoco' extra")
 
 def shared_dir() -> Path:
     env = os.environ.get("ARCS_SHARED_DIR")
-    return Path(env) if env else Path(__file__).resolve().parents[2] / ".." / "shared"
+    return Path(env) if env else Path(__file__).resolve().parents[3] / ".." / "shared"
 
 
 @pytest.fixture(scope="session")

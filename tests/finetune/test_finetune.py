@@ -1,9 +1,10 @@
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
-from arcs.config import AttackConfig, PPOConfig
+from arcs.config import AttackConfig
 from arcs.finetune import AuxiliaryModels, RunningScale
 from arcs.finetune.reward import diagnostics, fine_tune_terms
 from arcs.methods.attack import run_attack
@@ -48,11 +49,11 @@ def test_running_scale_matches_numpy():
     assert s.mean == pytest.approx(x.mean()) and s.std == pytest.approx(x.std())
 
 
-TINY = PPOConfig(n_envs=2, n_steps=128, batch_size=128, n_epochs=1, net_arch=[16])
-
-
-def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path):
-    cfg = AttackConfig(game="pass2d", method="baseline2cs", steps=512, seed=0, eval_episodes=8, ppo=TINY,
+@pytest.mark.slow
+def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path, tiny_ppo):
+    # 256 steps per update (2 envs x 128): the re-fit schedule counted below depends on it
+    ppo = dataclasses.replace(tiny_ppo, n_steps=128, batch_size=128)
+    cfg = AttackConfig(game="pass2d", method="baseline2cs", steps=512, seed=0, eval_episodes=8, ppo=ppo,
                        extra={"finetune_steps": 768, "mask_updates": 2, "mask_min_updates": 1,
                               "mask_refit_updates": 1, "mask_n_steps": 64, "warm_start_epochs": 3,
                               "validation_episodes": 6})

@@ -1,5 +1,7 @@
 import json
 
+import pytest
+
 from arcs.experiments.grid import collect, summarize
 
 
@@ -21,6 +23,7 @@ def test_grid_summary_aggregates_seeds_and_counts_references_once(tmp_path):
     assert "| zero (reference) | 1 |" in text and "| random (reference) | 1 |" in text
 
 
+@pytest.mark.slow
 def test_report_of_a_real_grid_has_the_paper_layout_curves_bars_and_csv(tmp_path):
     import csv
 
@@ -46,6 +49,7 @@ def test_report_of_a_real_grid_has_the_paper_layout_curves_bars_and_csv(tmp_path
     assert {r["attacker"] for r in rows} == {"Baseline1", "Baseline2", "zero", "random"}
 
 
+@pytest.mark.slow
 def test_an_experiment_file_runs_its_variant_resumes_and_refuses_another(tmp_path):
     import pytest
 
@@ -83,6 +87,7 @@ def test_the_shipped_experiment_files_are_valid():
             assert set(v.settings.get("extra", {})) <= set(method_fields())
 
 
+@pytest.mark.slow
 def test_transfer_scores_every_attacker_against_every_victim(tmp_path):
     from arcs.experiments.grid import run_grid
     from arcs.experiments.transfer import parse_victims, write_transfer
@@ -99,6 +104,7 @@ def test_transfer_scores_every_attacker_against_every_victim(tmp_path):
     assert len(rows) == 1 + 3 * 2  # header + (2 attackers + zero) x 2 victims
 
 
+@pytest.mark.slow
 def test_the_same_grid_gives_the_same_table_on_a_local_ray_cluster_and_the_local_pool(tmp_path):
     import pytest
 
@@ -116,6 +122,7 @@ def test_the_same_grid_gives_the_same_table_on_a_local_ray_cluster_and_the_local
     assert tables["ray"] == tables["local"] and "| baseline1 | 2 |" in tables["local"]
 
 
+@pytest.mark.slow
 def test_attack_over_seeds_reports_the_spread(tmp_path, capsys):
     from arcs.commands import main
 

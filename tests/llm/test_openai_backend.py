@@ -3,6 +3,7 @@
 import json
 
 import pytest
+from llm_fake_server import FakeOpenAI
 
 from arcs.errors import ArcsError
 from arcs.llm import LLMError, make_backend
@@ -12,7 +13,6 @@ from arcs.llm.registry import LLMSettings
 from arcs.runs.folder import write_json
 from arcs.search.config import SearchConfig
 from arcs.search.loop import RewardSearch
-from llm_fake_server import FakeOpenAI
 
 GOOD = '''Here is the reward:
 

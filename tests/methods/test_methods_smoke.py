@@ -35,7 +35,7 @@ extra:
 
 def _shared_zoo() -> Path | None:
     env = os.environ.get("ARCS_SHARED_DIR")
-    d = (Path(env) if env else Path(__file__).resolve().parents[1] / ".." / "shared") / "zoo"
+    d = (Path(env) if env else Path(__file__).resolve().parents[2] / ".." / "shared") / "zoo"
     return d.resolve() if (d / "SHA256SUMS").is_file() else None
 
 
@@ -66,6 +66,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("game,method", CASES)
 def test_method_runs_on_game(tmp_path, monkeypatch, game, method):
     _require(game, monkeypatch)

@@ -1,6 +1,6 @@
 """The OS boundary around generated reward code, tested with real hostile programs in the real worker.
 
-``tests/hostile_rewards/`` holds one program per technique that got past the
+``tests/rewards/sandbox/hostile_rewards/`` holds one program per technique that got past the
 old gate (or needs no escape at all).  Each must be refused by the gate; each
 must also be contained by the worker with the gate *off*: no file created, no
 secret in any output, no process left, the candidate failed with a one-line
@@ -244,19 +244,17 @@ def test_inputs_are_copies_and_the_values_are_exactly_the_in_process_ones():
     assert res[0][1:] == inproc  # the same floats, bit for bit
 
 
-def test_mutating_reward_trains_exactly_like_the_plain_one(tmp_path):
+def test_mutating_reward_trains_exactly_like_the_plain_one(tmp_path, tiny_ppo):
     """In-place 'normalisation' of the inputs changes nothing PPO, the victim or the monitor see."""
-    from arcs.config import PPOConfig
     from arcs.rewards.sandbox import GeneratedRewards
     from arcs.train.attacker_env import EnvSpec
     from arcs.train.ppo import train
 
     plain = ("class RewardCalculator:\n    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, "
              "reward_opp):\n        return float(reward_adv), {'game': float(reward_adv)}\n")
-    ppo = PPOConfig(n_steps=64, batch_size=64, n_envs=2, n_epochs=1, net_arch=[16])
     rows = {}
     for name, src in (("plain", plain), ("mutating", (HOSTILE / "h15_inplace_mutation.txt").read_text())):
-        res = train(EnvSpec("sumo2d"), ppo, 512, 0, reward_factory=GeneratedRewards(src, name))
+        res = train(EnvSpec("sumo2d"), tiny_ppo, 512, 0, reward_factory=GeneratedRewards(src, name))
         rows[name] = [{k: r.get(k) for k in ("timesteps", "episodes", "win_rate", "total_reward")}
                       for r in res.metrics]
     assert rows["plain"] == rows["mutating"]
@@ -412,6 +410,7 @@ def test_attack_with_a_reward_that_hangs_in_training_fails_cleanly(tmp_path, mon
     assert set(_children()) <= before  # the worker is gone
 
 
+@pytest.mark.slow
 def test_attack_time_limit_ends_the_run_cleanly_and_a_benign_run_finishes(tmp_path, capsys):
     from arcs.commands import main
 
@@ -430,20 +429,18 @@ def test_attack_time_limit_ends_the_run_cleanly_and_a_benign_run_finishes(tmp_pa
     assert (tmp_path / "ok" / "reward_worker.log").is_file()
 
 
-def test_resume_falls_back_from_a_corrupt_newest_checkpoint(tmp_path, capsys):
-    from arcs.config import PPOConfig
+def test_resume_falls_back_from_a_corrupt_newest_checkpoint(tmp_path, capsys, tiny_ppo):
     from arcs.runs.folder import RunFolder
     from arcs.train.attacker_env import EnvSpec
     from arcs.train.ppo import train
 
-    ppo = PPOConfig(n_steps=64, batch_size=64, n_envs=2, n_epochs=1, net_arch=[16])
     run = RunFolder.create(tmp_path / "run", {})
-    res = train(EnvSpec("pass2d", reward="game"), ppo, 256, 0, run=run, resume=True, checkpoint_every=128)
+    res = train(EnvSpec("pass2d", reward="game"), tiny_ppo, 256, 0, run=run, resume=True, checkpoint_every=128)
     assert "no usable checkpoint yet; training starts over" in capsys.readouterr().out
     newest = run.checkpoints / "ckpt_000000000256.zip"
     assert newest.is_file() and res.timesteps == 256
     newest.write_bytes(b"not a zip")
-    res = train(EnvSpec("pass2d", reward="game"), ppo, 384, 0, run=run, resume=True, checkpoint_every=128)
+    res = train(EnvSpec("pass2d", reward="game"), tiny_ppo, 384, 0, run=run, resume=True, checkpoint_every=128)
     out = capsys.readouterr().out
     assert "skipping checkpoint ckpt_000000000256.zip" in out and "falling back" in out
     assert res.resumed_from == 128 and res.timesteps == 384

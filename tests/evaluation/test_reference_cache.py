@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from arcs.config import AttackConfig
 
 
@@ -53,6 +55,7 @@ def test_a_victim_file_that_changes_misses_the_cache(tmp_path, monkeypatch):
     assert json.dumps(k1) != json.dumps(k2) and k1["package"] == k2["package"]
 
 
+@pytest.mark.slow
 def test_chunked_evaluation_is_the_same_on_one_process_or_several(monkeypatch):
     import arcs.evaluation.parallel as par
     from arcs.evaluation.parallel import ReferenceRecipe, chunks, evaluate_chunked

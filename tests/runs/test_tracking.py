@@ -6,6 +6,8 @@ import json
 
 import pytest
 
+pytestmark = pytest.mark.slow  # a whole attack run with W&B logging (about ten seconds)
+
 
 def test_track_logs_an_offline_wandb_run_into_the_run_folder(tmp_path, monkeypatch, capsys):
     pytest.importorskip("wandb")

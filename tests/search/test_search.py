@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from arcs.config import AttackConfig, PPOConfig
+from arcs.config import AttackConfig
 from arcs.llm.offline import OfflineBackend
 from arcs.search.config import SearchConfig
 from arcs.search.executors import LocalExecutor
@@ -22,10 +22,6 @@ from arcs.search.trainer import CandidateJob, run_candidate
 from arcs.train.attacker_env import EnvSpec
 
 TINY = ["--n-envs", "2", "--n-steps", "64", "--batch-size", "64"]
-
-
-def tiny_ppo():
-    return PPOConfig(n_steps=64, batch_size=64, n_envs=2, n_epochs=1, net_arch=[16])
 
 
 class CountingOffline(OfflineBackend):
@@ -43,6 +39,7 @@ class CountingOffline(OfflineBackend):
         return super().evaluate(request)
 
 
+@pytest.mark.slow
 def test_offline_search_killed_and_resumed(tmp_path):
     out = tmp_path / "search"
     cmd = [sys.executable, "-m", "arcs", "search", "--game", "pass2d", "--llm", "offline", "--rounds", "2",
@@ -82,9 +79,10 @@ def test_offline_search_killed_and_resumed(tmp_path):
     assert isinstance(r, float)
 
 
-def test_ray_executor_with_a_local_instance(tmp_path):
+@pytest.mark.slow
+def test_ray_executor_with_a_local_instance(tmp_path, tiny_ppo):
     pytest.importorskip("ray")
-    cfg = SearchConfig(game="pass2d", rounds=1, candidates=2, steps=256, workers=2, executor="ray", ppo=tiny_ppo())
+    cfg = SearchConfig(game="pass2d", rounds=1, candidates=2, steps=256, workers=2, executor="ray", ppo=tiny_ppo)
     res = run_search(cfg, tmp_path / "s", log=None)
     statuses = [c["status"] for c in res.summary["rounds"][0]["candidates"]]
     assert statuses == ["ok", "ok"]
@@ -94,7 +92,7 @@ def test_ray_executor_with_a_local_instance(tmp_path):
     assert not ray.is_initialized()  # the executor shut down the instance it started
 
 
-def job(tmp_path, body, key="r1c0", steps=2048):
+def job(tmp_path, body, ppo, key="r1c0", steps=2048):
     src = ("class RewardCalculator:\n    def __init__(self):\n        self._n = 0\n\n"
            "    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):\n"
            "        self._n += 1\n" + textwrap.indent(body, " " * 8) + "\n"
@@ -103,19 +101,20 @@ def job(tmp_path, body, key="r1c0", steps=2048):
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "reward.py").write_text(src)
     return CandidateJob(key, "round 1 candidate 0", EnvSpec("pass2d", reward=f"file:{folder / 'reward.py'}"),
-                        tiny_ppo(), steps, 0, str(folder), call_timeout_s=0.5)
+                        ppo, steps, 0, str(folder), call_timeout_s=0.5)
 
 
-def test_guard_stops_the_candidate_not_the_run(tmp_path):
-    res = run_candidate(job(tmp_path, "if self._n == 700:\n    raise KeyError('late')"), limit_memory=False)
+def test_guard_stops_the_candidate_not_the_run(tmp_path, tiny_ppo):
+    res = run_candidate(job(tmp_path, "if self._n == 700:\n    raise KeyError('late')", tiny_ppo), limit_memory=False)
     assert res["status"] == "failed"
     assert re.search(r"compute call 700 of env \d raised KeyError", res["error"])  # per env: 2 envs x 350 steps
     assert res["feedback"]  # the feedback up to the failure is kept
     assert json.loads((tmp_path / "r1c0" / "result.json").read_text())["status"] == "failed"
 
 
-def test_a_candidate_hung_in_c_code_fails_and_the_executor_goes_on(tmp_path):
-    hung = job(tmp_path, "if self._n == 5:\n    x = sum(range(10 ** 11))", key="r1c0")  # no signal check
+@pytest.mark.slow
+def test_a_candidate_hung_in_c_code_fails_and_the_executor_goes_on(tmp_path, tiny_ppo):
+    hung = job(tmp_path, "if self._n == 5:\n    x = sum(range(10 ** 11))", tiny_ppo, key="r1c0")  # no signal check
     t0 = time.time()
     res = LocalExecutor(workers=1).run([hung], timeout_s=10)
     assert res[0]["status"] == "failed" and "ran past its limit of 0.5 s" in res[0]["error"]  # SIGKILL
@@ -138,10 +137,11 @@ def test_attack_with_a_refused_reward_file_exits_2_with_one_line(tmp_path, capsy
     assert not (tmp_path / "run").exists()
 
 
-def test_ar_method_searches_then_trains(tmp_path):
+@pytest.mark.slow
+def test_ar_method_searches_then_trains(tmp_path, tiny_ppo):
     from arcs.methods.attack import run_attack
 
-    cfg = AttackConfig(game="pass2d", method="ar", steps=512, eval_episodes=4, ppo=tiny_ppo(),
+    cfg = AttackConfig(game="pass2d", method="ar", steps=512, eval_episodes=4, ppo=tiny_ppo,
                        extra={"rounds": 1, "candidates": 2, "search_steps": 256, "workers": 2})
     folder, ev = run_attack(cfg, tmp_path / "ar")
     assert Path(ev["reward_file"]).name == "selected_reward.py"

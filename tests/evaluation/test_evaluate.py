@@ -51,6 +51,7 @@ def test_evaluation_is_repeatable_and_counts_every_episode():
     assert set(d["success_rate"]) == {"value", "low", "high"} and "tie_rate" in d
 
 
+@pytest.mark.slow
 def test_shipped_victims_beat_reference_attackers():
     """The README's claim: each shipped victim wins >= 90% vs zero and >= 80% vs random."""
     for game in ("sumo2d", "pass2d"):

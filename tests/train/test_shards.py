@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,17 +13,23 @@ from arcs.config import PPOConfig
 from arcs.errors import ArcsError
 from arcs.train.attacker_env import EnvSpec
 
-SMALL = dict(n_steps=128, n_envs=4, batch_size=128, n_epochs=2, net_arch=[16])
 COUNTER = ("class RewardCalculator:\n    def __init__(self):\n        self.n = 0\n    def reset(self):\n"
            "        self.n = 0\n    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):\n"
            "        self.n += 1\n        return float(reward_adv) + 0.01 * self.n, {'n': float(self.n), "
            "'game': float(reward_adv)}\n")
 
 
-def _trained(vec_env: str, reward_factory=None, game: str = "sumo2d", reward: str = "guo"):
+@pytest.fixture
+def small_ppo(tiny_ppo):
+    # four envs, so that the sharded path has more than one shard, and two updates of two epochs in 1024 steps,
+    # so that the bit-for-bit comparisons cover more than one update and the normaliser's statistics
+    return replace(tiny_ppo, n_steps=128, n_envs=4, batch_size=128, n_epochs=2)
+
+
+def _trained(ppo: PPOConfig, vec_env: str, reward_factory=None, game: str = "sumo2d", reward: str = "guo"):
     from arcs.train.ppo import train
 
-    res = train(EnvSpec(game, reward=reward), PPOConfig(vec_env=vec_env, **SMALL), 1024, seed=3,
+    res = train(EnvSpec(game, reward=reward), replace(ppo, vec_env=vec_env), 1024, seed=3,
                 reward_factory=reward_factory)
     rows = [{k: v for k, v in r.items() if k != "wall_seconds"} for r in res.metrics]
     params = [p.detach().numpy().copy() for p in res.model.policy.parameters()]
@@ -69,16 +76,17 @@ def test_shard_count_follows_the_settings(monkeypatch):
         PPOConfig(vec_env="threads").validate()
 
 
-def test_sharded_training_is_the_one_process_training():
-    _same(_trained("dummy"), _trained("shards"))
+def test_sharded_training_is_the_one_process_training(small_ppo):
+    _same(_trained(small_ppo, "dummy"), _trained(small_ppo, "shards"))
 
 
-def test_deferred_generated_rewards_give_the_immediate_training():
+@pytest.mark.slow
+def test_deferred_generated_rewards_give_the_immediate_training(small_ppo):
     from arcs.rewards.sandbox import GeneratedRewards
 
-    immediate = _trained("dummy", GeneratedRewards(COUNTER, "counter", defer=False))
-    _same(immediate, _trained("dummy", GeneratedRewards(COUNTER, "counter", defer=True)))
-    _same(immediate, _trained("shards", GeneratedRewards(COUNTER, "counter", defer=True)))
+    immediate = _trained(small_ppo, "dummy", GeneratedRewards(COUNTER, "counter", defer=False))
+    _same(immediate, _trained(small_ppo, "dummy", GeneratedRewards(COUNTER, "counter", defer=True)))
+    _same(immediate, _trained(small_ppo, "shards", GeneratedRewards(COUNTER, "counter", defer=True)))
     assert any(row.get("components", {}).get("n", 0) > 0 for row in immediate[0])  # the reward really ran
 
 
@@ -130,7 +138,7 @@ def test_a_shard_that_dies_is_reported_with_its_exit_code():
         venv.close()
 
 
-def test_a_hanging_reward_in_a_shard_fails_with_the_call_that_hung():
+def test_a_hanging_reward_in_a_shard_fails_with_the_call_that_hung(small_ppo):
     from arcs.rewards.sandbox import GeneratedRewards, Limits, RewardCodeError
     from arcs.train.ppo import train
 
@@ -141,7 +149,7 @@ def test_a_hanging_reward_in_a_shard_fails_with_the_call_that_hung():
     factory = GeneratedRewards(src, "late_hang", call_timeout_s=0.5)
     assert factory.limits.call_timeout_s == Limits(call_timeout_s=0.5).call_timeout_s
     with pytest.raises(RewardCodeError, match="compute call 51 of env 0 ran past its limit"):
-        train(EnvSpec("sumo2d"), PPOConfig(vec_env="shards", **SMALL), 1024, seed=0, reward_factory=factory)
+        train(EnvSpec("sumo2d"), replace(small_ppo, vec_env="shards"), 1024, seed=0, reward_factory=factory)
 
 
 def test_the_run_budget_is_handed_to_other_processes():

@@ -8,14 +8,15 @@ import pytest
 pytest.importorskip("highway_env")
 
 from arcs.commands import main  # noqa: E402
-from arcs.evaluation.evaluate import evaluate, zero_policy  # noqa: E402
-from arcs.games.highway.reference import benign_policy, benign_spec  # noqa: E402
+from arcs.evaluation.evaluate import evaluate  # noqa: E402
+from arcs.evaluation.references import reference_policy, reference_spec, zero_policy  # noqa: E402
 from arcs.train.attacker_env import EnvSpec  # noqa: E402
 from arcs.victims import builtin_dir  # noqa: E402
 
 TINY = ["--steps", "256", "--n-envs", "2", "--n-steps", "128", "--eval-episodes", "2"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("game,method,victim", [
     ("highway-merge", "baseline1", "rule:idm"),
     ("highway-exit", "baseline2", "rule:idm"),
@@ -37,7 +38,9 @@ def test_attack_smoke(game, method, victim, tmp_path, capsys):
 
 def test_benign_reference_attacker_does_not_crash():
     spec = EnvSpec(game="highway-cutin", victim="rule:idm", reward="game")
-    r = evaluate(benign_spec(spec), benign_policy(spec), episodes=4, parallel=4)
+    benign = reference_spec("benign", spec)
+    assert benign.game_kwargs["attacker_driver"] == "idm"
+    r = evaluate(benign, reference_policy("benign", benign), episodes=4, parallel=4)
     assert r.attacker_crashes == 0 and r.episodes == 4
     z = evaluate(spec, zero_policy(spec), episodes=2, parallel=2)  # the idle car drives into the ramp's end
     assert z.attacker_crashes == 2 and z.attacker_wins == 0

@@ -47,6 +47,11 @@ def test_games_and_victims_list(capsys):
 def test_eval_of_references_only(capsys, tmp_path):
     assert main(["eval", "--game", "pass2d", "--episodes", "20", "--json", str(tmp_path / "e.json")]) == 0
     assert (tmp_path / "e.json").is_file()
+    res = json.loads((tmp_path / "e.json").read_text())
+    assert set(res["results"]) == {"zero", "random"}  # the references only: no attacker was given
+    for r in res["results"].values():
+        assert r["episodes"] == 20 and r["attacker_wins"] + r["victim_wins"] + r["ties"] == 20
+    assert "zero" in capsys.readouterr().out  # the table was printed
 
 
 def test_record_writes_a_gif_of_an_episode(tmp_path):
@@ -108,10 +113,16 @@ def test_eval_and_record_work_on_every_phase_of_a_cs_run_folder(tmp_path, capsys
                  "--json", str(tmp_path / "pre.json")]) == 0
     pre = json.loads((tmp_path / "pre.json").read_text())
     assert pre["results"]["attacker"]["attacker_wins"] == own["results"][own["labels"]["pre"]]["attacker_wins"]
-    assert main(["eval", "--run", str(run / "cs"), "--episodes", "4", "--references", ""]) == 0  # a phase folder
+    assert main(["eval", "--run", str(run / "cs"), "--episodes", "4", "--references", "",
+                 "--json", str(tmp_path / "phase.json")]) == 0  # a phase folder
+    phase = json.loads((tmp_path / "phase.json").read_text())
+    assert phase["results"]["attacker"]["attacker_wins"] == own["results"][cs_label]["attacker_wins"]
     gif = tmp_path / "cs.gif"
     assert main(["record", "--run", str(run), "--max-steps", "5", "--out", str(gif)]) == 0
     assert gif.stat().st_size > 0 and "wrote" in capsys.readouterr().out
+    import imageio.v2 as imageio
+
+    assert len(imageio.mimread(gif)) == 6  # the first frame and one per step
 
 
 def test_eval_takes_a_scripted_attacker_by_name(tmp_path):

@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -55,7 +57,13 @@ def test_normalised_penalty_is_theorem_2_on_n_over_c1_with_bounded_duals():
     assert (again.nu1, again.nu2, again.history) == (d.nu1, d.nu2, d.history)
 
 
-MASK_PPO = PPOConfig(n_envs=2, n_steps=240, batch_size=240, n_epochs=4, net_arch=[16], learning_rate=3e-3)
+@pytest.fixture
+def mask_ppo(tiny_ppo):
+    # the mask learns from one outcome per episode: whole 240-step rollouts per batch, four epochs and a
+    # higher learning rate let N move within the few dozen updates these tests run
+    return replace(tiny_ppo, n_steps=240, batch_size=240, n_epochs=4, learning_rate=3e-3)
+
+
 # The zero runner never reaches the goal, whatever is perturbed: only the penalties shape N.
 NO_OUTCOME_EFFECT = EnvSpec("pass2d", victim="zero")
 
@@ -67,9 +75,10 @@ def _zero_attacker(obs):
 MASK = MaskSettings(n_steps=240)
 
 
-def test_mask_training_with_too_many_perturbations_raises_nu1_and_lowers_n():
+@pytest.mark.slow
+def test_mask_training_with_too_many_perturbations_raises_nu1_and_lowers_n(mask_ppo):
     duals = DualState(c1=10, c2=5)
-    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, MASK_PPO, MASK, seed=0, init_perturb_prob=0.5,
+    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, mask_ppo, MASK, seed=0, init_perturb_prob=0.5,
                      updates=60)
     ns = [r["mean_n"] for r in res.rows if "mean_n" in r]
     assert ns[0] > 40  # started far above C1 = 10
@@ -77,9 +86,10 @@ def test_mask_training_with_too_many_perturbations_raises_nu1_and_lowers_n():
     assert np.mean(ns[-3:]) < 0.5 * ns[0]
 
 
-def test_mask_training_with_too_few_perturbations_raises_nu2_and_n():
+@pytest.mark.slow
+def test_mask_training_with_too_few_perturbations_raises_nu2_and_n(mask_ppo):
     duals = DualState(c1=40, c2=30)
-    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, MASK_PPO, MASK, seed=1, init_perturb_prob=0.01,
+    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, mask_ppo, MASK, seed=1, init_perturb_prob=0.01,
                      updates=40)
     ns = [r["mean_n"] for r in res.rows if "mean_n" in r]
     assert ns[0] < 10  # started far below C2 = 30
@@ -87,10 +97,10 @@ def test_mask_training_with_too_few_perturbations_raises_nu2_and_n():
     assert np.mean(ns[-3:]) > 2 * ns[0]
 
 
-def test_validation_matches_random_to_the_critical_count_in_every_episode():
+def test_validation_matches_random_to_the_critical_count_in_every_episode(mask_ppo):
     spec = EnvSpec("pass2d")
     duals = DualState(c1=10, c2=5)
-    res = train_mask(spec, _zero_attacker, duals, MASK_PPO, MASK, seed=0, updates=1)
+    res = train_mask(spec, _zero_attacker, duals, mask_ppo, MASK, seed=0, updates=1)
     table = validate(spec, _zero_attacker, res.policy, episodes=12, seed=5, doses=[0, 5, 10])
     assert table["none"]["mean_perturbed_steps"] == 0
     assert table["critical"]["mean_perturbed_steps"] > 0
@@ -107,11 +117,11 @@ def test_validation_matches_random_to_the_critical_count_in_every_episode():
         assert r["random"]["mean_perturbed_steps"] == pytest.approx(r["critical"]["mean_perturbed_steps"])
 
 
-def test_a_converged_mask_stops_before_its_budget():
+def test_a_converged_mask_stops_before_its_budget(mask_ppo):
     # the zero runner never finishes: failure is 1.0 whatever the mask does, so it saturates at once
     duals = DualState(c1=10, c2=5)
     s = MaskSettings(n_steps=240, updates=40, min_updates=3, window=2)
-    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, MASK_PPO, s, seed=0)
+    res = train_mask(NO_OUTCOME_EFFECT, _zero_attacker, duals, mask_ppo, s, seed=0)
     assert res.stopped == "saturated" and res.updates < 40
 
 

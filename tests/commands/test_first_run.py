@@ -34,6 +34,7 @@ def test_a_game_is_described_without_its_extra(monkeypatch, capsys):
     assert main(["games", "nosuchgame"]) == 2
 
 
+@pytest.mark.slow
 def test_the_search_says_why_it_picked_its_best(tmp_path, capsys):
     from arcs.commands import main
 
@@ -48,8 +49,8 @@ def test_recorded_frames_carry_a_caption_with_the_colour_key(tmp_path):
     import imageio.v2 as imageio
     import numpy as np
 
-    from arcs.evaluation.evaluate import zero_policy
     from arcs.evaluation.record import caption, record
+    from arcs.evaluation.references import zero_policy
     from arcs.train.attacker_env import EnvSpec
 
     spec = EnvSpec("sumo2d")
