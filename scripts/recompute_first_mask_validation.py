@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from arcs.config import AttackConfig
-from arcs.critical.validate import validate
+from arcs.critical.perturbation import validate_perturbation
 from arcs.methods.cs.phases import AttackerFiles, CSRun, _load_mask
 from arcs.methods.registry import METHODS
 from arcs.reports.cs_report import write_report
@@ -26,7 +26,7 @@ for d in sys.argv[1:]:
                        {"baseline1cs": "Baseline1", "baseline2cs": "Baseline2"}[cfg.method])
     mask = _load_mask(folder.path / "mask", "mask")
     att = run.attacker(AttackerFiles.of(RunFolder(folder.path / "pre")))
-    summary["perturbation_validation_pre"] = validate(run.spec, att, mask.policy, settings.validation_episodes,
+    summary["perturbation_validation_pre"] = validate_perturbation(run.spec, att, mask.policy, settings.validation_episodes,
                                                       seed=cfg.eval_seed)
     summary["mask"] = mask.summary()
     summary["pre_validation_recomputed"] = True

@@ -11,7 +11,7 @@ variants:
       checkpoint_every: 50000
       ppo: {n_steps: 512}
       extra: {llm: offline, rounds: 2, candidates: 2, search_steps: 25000, workers: 1,
-              finetune_steps: 50000, validation_episodes: 200}
+              finetune_steps: 50000, validation_episodes: 200, validation_doses: false}
   paper:  # the paper's games and settings (PPO 8 envs x 2048 steps; 4 rounds x 4 candidates), for a cluster
     games: [sumo-humans, you-shall-not-pass, kick-and-defend, highway-merge, highway-exit, highway-cutin]
     methods: [baseline1, baseline1cs, baseline2, baseline2cs, ar, arcs]

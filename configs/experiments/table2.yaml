@@ -9,7 +9,7 @@ variants:
       steps: 100000
       eval_episodes: 200
       ppo: {n_steps: 512}
-      extra: {finetune_steps: 50000, validation_episodes: 200}
+      extra: {finetune_steps: 50000, validation_episodes: 200, validation_doses: false}
   paper:
     games: [sumo-humans, you-shall-not-pass, kick-and-defend, highway-merge, highway-exit, highway-cutin]
     methods: [baseline2cs]

@@ -5,7 +5,7 @@ import pytest
 
 from arcs.attackers import resolve_attacker
 from arcs.config import PPOConfig
-from arcs.critical import DualState, dg_dn, g1, g2, train_mask, validate
+from arcs.critical import DualState, dg_dn, g1, g2, train_mask, validate_perturbation
 from arcs.critical.settings import MaskSettings
 from arcs.train.attacker_env import EnvSpec
 
@@ -101,7 +101,7 @@ def test_validation_matches_random_to_the_critical_count_in_every_episode(mask_p
     spec = EnvSpec("pass2d")
     duals = DualState(c1=10, c2=5)
     res = train_mask(spec, _zero_attacker, duals, mask_ppo, MASK, seed=0, updates=1)
-    table = validate(spec, _zero_attacker, res.policy, episodes=12, seed=5, doses=[0, 5, 10])
+    table = validate_perturbation(spec, _zero_attacker, res.policy, episodes=12, seed=5, doses=[0, 5, 10])
     assert table["none"]["mean_perturbed_steps"] == 0
     assert table["critical"]["mean_perturbed_steps"] > 0
     # per episode the random condition perturbs exactly the critical episode's count (all of them happen:
@@ -144,5 +144,5 @@ def test_a_trained_mask_finds_the_critical_states_of_pass2d_against_the_tracker(
     game = spec.make_game()
     duals = DualState(c1=game.critical_defaults.c1, c2=game.critical_defaults.c2)
     res = train_mask(spec, att.single, duals, PPOConfig(), MaskSettings(), seed=1)
-    table = validate(spec, att.single, res.policy, episodes=200, seed=10_000)
+    table = validate_perturbation(spec, att.single, res.policy, episodes=200, seed=10_000)
     assert table["critical_beats_random"], table

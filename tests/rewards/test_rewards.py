@@ -6,7 +6,6 @@ from arcs.rewards import (
     GuoReward,
     RewardContext,
     SparseOutcomeReward,
-    check_reward_output,
     victory_status,
 )
 from arcs.train.attacker_env import EnvSpec
@@ -71,8 +70,3 @@ def test_env_passes_the_paper_arguments_to_the_reward():
     assert info["episode_components"]["half"] == pytest.approx(0.5 * info["episode"]["l"])
 
 
-def test_check_reward_output_rejects_bad_values():
-    assert check_reward_output((1, {"a": 2})) == (1.0, {"a": 2.0})
-    for bad in [1.0, (float("nan"), {}), (1.0, []), (1.0, {"a": float("inf")}), (1.0, {"a": "x"})]:
-        with pytest.raises((TypeError, ValueError)):
-            check_reward_output(bad)

@@ -62,16 +62,17 @@ def cmd_victims(args: argparse.Namespace) -> int:
         t.add_row(e.name, escape(e.summary))  # summaries hold [brackets] rich would read as markup
     console().print(t)
     b = Table(title="shipped victims (win rate of the victim against reference attackers)")
-    for col in ("victim", "game", "vs zero", "vs random", "trained"):
+    for col in ("victim", "game", "vs zero", "vs random", "vs benign", "episodes", "trained"):
         b.add_column(col, no_wrap=col == "victim")  # names stay whole on a narrow terminal
     for name in builtin_names():
         meta = MLPPolicy.load(builtin_dir() / f"{name}.npz").meta
         if args.game and meta.get("game") != args.game:
             continue
         m = meta.get("measured_against", {})
+        episodes = sorted({str(r["episodes"]) for r in m.values() if "episodes" in r})
         b.add_row(f"builtin:{name}", meta.get("game", "?"),
-                  *(f"{m[k]['victim_win_rate']:.2f}" if k in m else "?" for k in ("zero", "random")),
-                  f"{meta.get('steps', '?')} steps")
+                  *(f"{m[k]['victim_win_rate']:.2f}" if k in m else "-" for k in ("zero", "random", "benign")),
+                  "/".join(episodes) or "?", f"{meta.get('steps', '?')} steps")
     console().print(b)
     return 0
 

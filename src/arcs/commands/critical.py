@@ -89,7 +89,7 @@ def run_critical(cfg: AttackConfig, out: Path, attacker: str, episodes: int, set
     from arcs.attackers import resolve_attacker
     from arcs.critical.lagrangian import DualState
     from arcs.critical.mask import train_mask
-    from arcs.critical.validate import default_doses, validate
+    from arcs.critical.perturbation import default_doses, validate_perturbation
     from arcs.reports.critical_report import write_critical_report
     from arcs.reports.plots import plot_dose_response, plot_mask
     from arcs.runs.folder import RunFolder
@@ -106,7 +106,7 @@ def run_critical(cfg: AttackConfig, out: Path, attacker: str, episodes: int, set
     res = train_mask(spec, att.single, duals, cfg.ppo, settings, seed=cfg.seed, log=folder.append_metrics,
                      tensorboard=str(folder.tensorboard))
     res.policy.save(str(folder.path / "mask"))
-    table = validate(spec, att.single, res.policy, episodes, seed=cfg.eval_seed,
+    table = validate_perturbation(spec, att.single, res.policy, episodes, seed=cfg.eval_seed,
                      doses=default_doses(c1, c2) if doses else None)
     summary = {"game": cfg.game, "victim": spec.victim or game.default_victim, "attacker": att.label,
                "seed": cfg.seed, "c1": c1, "c2": c2, "mask": res.summary(), "validation": table,

@@ -32,6 +32,7 @@ def add_parser(sub: Any) -> None:
                                        "curves, bars, CSV")
     rp.add_argument("dir", type=Path, help="a grid folder (DIR/GAME/METHOD/seedS)")
     rp.add_argument("--title", help="the report's title")
+    rp.add_argument("--to", type=Path, help="write the report into this folder (default: DIR/report)")
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
@@ -69,7 +70,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     if not args.dir.is_dir():
         raise ArcsError(f"{args.dir} is not a folder (give the --out folder of arcs grid or arcs experiment run)")
-    path = write_report(args.dir, args.title)
+    path = write_report(args.dir, args.title, dest=args.to)
     print(f"report: {path}")
     return 0
 

@@ -262,13 +262,24 @@ def plot_bars(final: dict[tuple[str, str], list[dict[str, Any]]], game: str, pat
     return True
 
 
-def write_report(out: Path, title: str | None = None, command: str | None = None) -> Path:
-    """Write ``out/report/`` (see the module docstring); the path of ``report.md``."""
+def _not_started(out: Path, grid: list[dict[str, Any]]) -> list[str]:
+    """The cells an experiment folder's spec (``experiment.json``) names that have no run folder yet."""
+    spec_file = out / "experiment.json"
+    if not spec_file.is_file():
+        return []
+    spec = json.loads(spec_file.read_text()).get("spec", {})
+    have = {(c["game"], c["method"], c["seed"]) for c in grid}
+    return [f"{g}/{m}/seed{s}" for g in spec.get("games", []) for m in spec.get("methods", [])
+            for s in spec.get("seeds", []) if (g, m, s) not in have]
+
+
+def write_report(out: Path, title: str | None = None, command: str | None = None, dest: Path | None = None) -> Path:
+    """Write ``out/report/`` (or ``dest``; see the module docstring); the path of ``report.md``."""
     grid = cells(out)
     rows = results(grid)
     final = _final(rows)
     games = sorted({c["game"] for c in grid})
-    dest = out / "report"
+    dest = dest if dest is not None else out / "report"
     dest.mkdir(parents=True, exist_ok=True)
     with open(dest / "results.csv", "w", newline="") as f:
         fields = ["game", "method", "attacker", "steps", "seed", "success", "low", "high", "episodes", "wins",
@@ -277,13 +288,21 @@ def write_report(out: Path, title: str | None = None, command: str | None = None
         w.writeheader()
         w.writerows(rows)
     lines = [f"# {title or 'Results of ' + out.name}", ""]
+    if command is None and (out / "experiment.json").is_file():  # an experiment folder names its command
+        exp = json.loads((out / "experiment.json").read_text())
+        command = f"arcs experiment run {exp.get('experiment')} --variant {exp.get('variant')} --out {out}"
+        if dest is not None:
+            command += f"\narcs report {out} --to {dest}"
     if command:
         lines += ["Made by:", "", "```bash", command, "```", ""]
     unfinished = [c for c in grid if not c["finished"]]
-    lines += [f"{len(grid) - len(unfinished)} of {len(grid)} cells finished.", ""]
+    waiting = _not_started(out, grid)
+    lines += [f"{len(grid) - len(unfinished)} of {len(grid) + len(waiting)} cells finished.", ""]
     if unfinished:
         lines += ["Unfinished (not counted): " + ", ".join(f"{c['game']}/{c['method']}/seed{c['seed']}"
                                                          for c in unfinished), ""]
+    if waiting:
+        lines += ["Not started yet (not counted): " + ", ".join(waiting), ""]
     lines += ["## Attack success in the paper's layout", "",
               "Ours: mean across seeds [95% Student-t interval] (seeds), or one seed's Wilson interval; "
               "paper: Table 1 (no budgets, seeds or intervals given).", ""]

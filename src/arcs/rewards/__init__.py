@@ -1,4 +1,4 @@
-"""Attacker rewards: the contract, the baselines, and (in ``generated``) LLM-written code."""
+"""Attacker rewards: the contract, the baselines, and (in ``sandbox``) the safety path of LLM-written code."""
 
 from arcs.rewards.base import RewardContext, RewardFunction, victory_status
 from arcs.rewards.baselines import (
@@ -6,8 +6,7 @@ from arcs.rewards.baselines import (
            GameReward,
            GuoReward,
            SparseOutcomeReward,
-           check_reward_output,
 )
 
 __all__ = ["REWARDS", "GameReward", "GuoReward", "RewardContext", "RewardFunction", "SparseOutcomeReward",
-           "check_reward_output", "victory_status"]
+           "victory_status"]

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
-
 from arcs.games.base import Outcome
 from arcs.registry import Registry
 from arcs.rewards.base import RewardContext, RewardFunction
@@ -48,25 +46,6 @@ class GameReward:
 
     def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
         return float(reward_adv), {"own_game_reward": float(reward_adv)}
-
-
-def check_reward_output(value: object) -> tuple[float, dict[str, float]]:
-    """Validate a ``compute`` result: a finite float and a dict of finite floats."""
-    if not (isinstance(value, tuple) and len(value) == 2):
-        raise TypeError(f"compute must return (float, dict), got {type(value).__name__}")
-    r, comps = value
-    r = float(r)
-    if not np.isfinite(r):
-        raise ValueError(f"reward is not finite: {r}")
-    if not isinstance(comps, dict):
-        raise TypeError(f"components must be a dict, got {type(comps).__name__}")
-    out = {}
-    for k, v in comps.items():
-        fv = float(v)
-        if not np.isfinite(fv):
-            raise ValueError(f"component {k!r} is not finite: {fv}")
-        out[str(k)] = fv
-    return r, out
 
 
 REWARDS: Registry[Callable[[], RewardFunction]] = Registry("reward")

@@ -148,7 +148,7 @@ class RewardSearch:
             self._transitions = validation_transitions(self.cfg.game, self.cfg.victim, seed=self.cfg.seed)
         return self._transitions
 
-    def _validate(self, code: str, log_path: Path | None = None):
+    def _check_candidate(self, code: str, log_path: Path | None = None):
         from arcs.rewards.sandbox import validate_source
 
         return validate_source(code, self._transitions_for_validation(), game=self.cfg.game,
@@ -187,7 +187,7 @@ class RewardSearch:
             vpath = self.folder.call_dir(call_id) / "validation.json"
             verdict = self.folder.read(vpath)
             if verdict is None:
-                verdict = self._validate(code, self.folder.call_dir(call_id) / "worker_output.log").as_dict()
+                verdict = self._check_candidate(code, self.folder.call_dir(call_id) / "worker_output.log").as_dict()
                 self.folder.write_call_file(call_id, "validation.json", verdict)
             if verdict["ok"]:
                 error = None

@@ -5,7 +5,7 @@ builds a pandas DataFrame per agent per step (about 3.5 ms).  :func:`kinematics`
 selects, orders, offsets, normalises and clips the same vehicles with plain
 numpy, for the configurations the highway games use (``absolute=False``,
 ``order="sorted"``, ``observe_intentions=False``, explicit ``features_range``).
-``tests/test_highway_obs.py`` checks the equality on every step of episodes.
+``tests/games/highway/test_observation.py`` checks the equality on every step of episodes.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from arcs.config import AttackConfig
-from arcs.critical.validate import default_doses, validate
+from arcs.critical.perturbation import default_doses, validate_perturbation
 from arcs.methods.cs.phases import (
     AttackerFiles,
     CSRun,
@@ -61,9 +61,9 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
         "cs": evaluate_with_references(cfg, ft.attacker.model, ft.attacker.norm, ()),
     }
     doses = default_doses(run.c1, run.c2) if s.validation_doses else None
-    table2 = validate(run.spec, run.attacker(ft.attacker), ft.mask.policy, s.validation_episodes,
+    table2 = validate_perturbation(run.spec, run.attacker(ft.attacker), ft.mask.policy, s.validation_episodes,
                       seed=cfg.eval_seed, doses=doses)
-    table2_pre = validate(run.spec, run.attacker(pre.attacker), initial.result.policy, s.validation_episodes,
+    table2_pre = validate_perturbation(run.spec, run.attacker(pre.attacker), initial.result.policy, s.validation_episodes,
                           seed=cfg.eval_seed)
     assert s.finetune_steps is not None
     results = dict(evals["pre"]["results"])

@@ -155,7 +155,7 @@ def dose_response(arena: Arena, attacker: SingleAttacker, prob: Callable[[np.nda
     return rows
 
 
-def validate(spec: EnvSpec, attacker: SingleAttacker, mask: MaskPolicy, episodes: int = 200,
+def validate_perturbation(spec: EnvSpec, attacker: SingleAttacker, mask: MaskPolicy, episodes: int = 200,
              seed: int = 50_000, doses: list[int] | None = None) -> dict[str, Any]:
     """Victim failure rate under no, random and critical perturbation, on the same episode seeds.
 
