@@ -63,6 +63,16 @@ def apply_ppo_flags(args: argparse.Namespace, cfg: Any) -> None:
         cfg.ppo.batch_size = cfg.ppo.n_steps * cfg.ppo.n_envs
 
 
+def add_attacker_flags(p: argparse.ArgumentParser) -> None:
+    """Add the flags naming the attacker to play (``eval``, ``record``): a run folder's or a file's."""
+    from pathlib import Path
+
+    p.add_argument("--run", type=Path, help="a run folder of any method (its final attacker, game and victim)")
+    p.add_argument("--phase", choices=["pre", "plain", "cs"], help="with --run: the attacker of this phase")
+    p.add_argument("--attacker", help="with --game: an attacker .zip, a run folder, scripted:NAME, zero or random")
+    p.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
+
+
 def add_game_flags(p: argparse.ArgumentParser) -> None:
     """Add the PettingZoo game flags (--victim-agent, --outcome)."""
     p.add_argument("--victim-agent", help="for a PettingZoo game: the victim's agent name (the other agent attacks)")

@@ -7,17 +7,14 @@ import json
 from pathlib import Path
 from typing import Any
 
-from arcs.commands.args import add_game_flags, apply_game_flags, positive
+from arcs.commands.args import add_attacker_flags, add_game_flags, apply_game_flags, positive
 from arcs.errors import ArcsError
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add the ``eval`` subcommand to the ``arcs`` parser."""
     e = sub.add_parser("eval", help="evaluate a saved attacker (or the reference attackers) against a victim")
-    e.add_argument("--run", type=Path, help="a run folder of any method (its final attacker, game and victim)")
-    e.add_argument("--phase", choices=["pre", "plain", "cs"], help="with --run: the attacker of this phase")
-    e.add_argument("--attacker", help="with --game: an attacker .zip, a run folder, scripted:NAME, zero or random")
-    e.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
+    add_attacker_flags(e)
     e.add_argument("--game", help="game (default: the run's)")
     add_game_flags(e)
     e.add_argument("--victim", help="victim (default: the run's, or the game's own)")

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from arcs.commands.args import add_game_flags, positive
+from arcs.commands.args import add_attacker_flags, add_game_flags, positive
 from arcs.commands.evaluate import attacker_source
 from arcs.errors import ArcsError
 
@@ -14,10 +14,7 @@ from arcs.errors import ArcsError
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add the ``record`` subcommand to the ``arcs`` parser."""
     r = sub.add_parser("record", help="record episodes of an attacker against its victim to MP4 or GIF")
-    r.add_argument("--run", type=Path, help="a run folder of any method (its final attacker, game and victim)")
-    r.add_argument("--phase", choices=["pre", "plain", "cs"], help="with --run: the attacker of this phase")
-    r.add_argument("--attacker", help="with --game: an attacker .zip, a run folder, scripted:NAME, zero or random")
-    r.add_argument("--vecnormalize", type=Path, help="its VecNormalize statistics (default: next to it)")
+    add_attacker_flags(r)
     r.add_argument("--opponent", help="drive the attacker's seat with this policy spec instead "
                                       "(e.g. zoo:... for zoo-vs-zoo, zero, random)")
     r.add_argument("--game", help="game (default: the run's)")
