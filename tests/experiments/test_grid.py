@@ -133,3 +133,18 @@ def test_attack_over_seeds_reports_the_spread(tmp_path, capsys):
     assert rc == 0 and "| Baseline1 | 256 | 2 |" in text and "per seed [95% Wilson]" in text
     assert (out / "pass2d" / "baseline1" / "seed1" / "eval.json").is_file()
     assert main(["attack", "--game", "pass2d", "--seeds", "0", "--resume", "--out", str(out)]) == 2
+
+
+def test_grid_cells_are_executor_jobs_and_an_unknown_executor_is_refused(tmp_path):
+    from arcs.errors import ArcsError
+    from arcs.experiments.grid import CellJob, run_grid
+    from arcs.runs.executors import Job
+
+    job = CellJob(tmp_path, "sumo2d", "baseline1", 3, steps=512)
+    assert isinstance(job, Job) and job.key == "sumo2d/baseline1/seed3"
+    assert job.result_path == tmp_path / "sumo2d" / "baseline1" / "seed3.result.json"
+    assert job.command()[-2:] == ["--steps", "512"] and "--resume" not in job.command()
+    assert job.failed("killed") == {"key": job.key, "folder": str(job.folder), "rc": -1, "error": "killed"}
+    assert job.resources() == {"num_cpus": 1, "memory": 4096 * 2**20}
+    with pytest.raises(ArcsError, match="unknown grid executor 'nope': local, ray"):
+        run_grid(tmp_path, ["sumo2d"], ["baseline1"], [0], executor="nope")

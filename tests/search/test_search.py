@@ -15,8 +15,8 @@ import pytest
 
 from arcs.config import AttackConfig
 from arcs.llm.offline import OfflineBackend
+from arcs.runs.executors import LocalExecutor
 from arcs.search.config import SearchConfig
-from arcs.search.executors import LocalExecutor
 from arcs.search.loop import run_search
 from arcs.search.trainer import CandidateJob, run_candidate
 from arcs.train.attacker_env import EnvSpec

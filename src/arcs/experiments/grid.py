@@ -9,89 +9,136 @@ rate across seeds with a Student-t 95% interval and the pooled Wilson interval.
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from arcs.errors import ArcsError
 from arcs.evaluation.stats import mean_interval, wilson
-from arcs.runs.folder import RunFolder
+from arcs.runs.folder import RunFolder, write_json
 
 
 def cell_dir(out: Path, game: str, method: str, seed: int) -> Path:
     return out / game / method / f"seed{seed}"
 
 
-def _run_cell(out: Path, game: str, method: str, seed: int, config: Path | None, steps: int | None,
-              extra_args: list[str], cores: int | None = None) -> tuple[str, int]:
-    folder = cell_dir(out, game, method, seed)
-    if RunFolder(folder).finished():
-        return str(folder), 0
-    cmd = [sys.executable, "-m", "arcs", "attack"]
-    if (folder / "config.json").is_file():
-        cmd += ["--resume", "--out", str(folder)]
-    else:
-        cmd += ["--game", game, "--method", method, "--seed", str(seed), "--out", str(folder), *extra_args]
-        if config is not None:
-            cmd += ["--config", str(config)]
-        if steps is not None:
-            cmd += ["--steps", str(steps)]
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    with open(folder.parent / f"seed{seed}.log", "a") as log:
-        env = {**os.environ, "ARCS_CORES": str(cores)} if cores else None  # its share of the machine
-        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
-    return str(folder), rc
+def _die_with_parent() -> None:
+    """In a cell's ``arcs attack`` process: end with the job process that started it (Linux), so a
+    killed or interrupted grid leaves no cell running."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+
+
+@dataclass(frozen=True)
+class CellJob:
+    """One grid cell as an executor job (:class:`~arcs.runs.executors.Job`): an ``arcs attack`` process for
+    ``out/GAME/METHOD/seedS`` (resumed if its folder exists, skipped if finished), its output in
+    ``seedS.log``; ``cores`` is its share of a local machine (``$ARCS_CORES``), ``cpus`` and ``memory_mb``
+    what it declares as a Ray task."""
+
+    out: Path
+    game: str
+    method: str
+    seed: int
+    config: Path | None = None
+    steps: int | None = None
+    extra_args: tuple[str, ...] = ()
+    cores: int | None = None
+    cpus: int = 1
+    memory_mb: int = 4096
+
+    @property
+    def key(self) -> str:
+        return f"{self.game}/{self.method}/seed{self.seed}"
+
+    @property
+    def label(self) -> str:
+        return f"cell {self.key}"
+
+    @property
+    def folder(self) -> Path:
+        return cell_dir(self.out, self.game, self.method, self.seed)
+
+    @property
+    def result_path(self) -> Path:
+        return self.folder.parent / f"seed{self.seed}.result.json"
+
+    def command(self) -> list[str]:
+        """The ``arcs attack`` command line of this cell."""
+        cmd = [sys.executable, "-m", "arcs", "attack"]
+        if (self.folder / "config.json").is_file():
+            return cmd + ["--resume", "--out", str(self.folder)]
+        cmd += ["--game", self.game, "--method", self.method, "--seed", str(self.seed), "--out", str(self.folder),
+                *self.extra_args]
+        if self.config is not None:
+            cmd += ["--config", str(self.config)]
+        if self.steps is not None:
+            cmd += ["--steps", str(self.steps)]
+        return cmd
+
+    def __call__(self, under_ray: bool = False) -> dict[str, Any]:
+        """Run the cell (unless finished) and return ``{"folder", "rc"}``."""
+        rc = 0
+        if not RunFolder(self.folder).finished():
+            cmd = self.command()
+            self.folder.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.folder.parent / f"seed{self.seed}.log", "a") as log:
+                env = {**os.environ, "ARCS_CORES": str(self.cores)} if self.cores else None
+                rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                    preexec_fn=_die_with_parent).returncode
+        res = {"key": self.key, "folder": str(self.folder), "rc": rc}
+        write_json(self.result_path, res)
+        return res
+
+    def failed(self, error: str, wall_s: float = 0.0) -> dict[str, Any]:
+        """The result of a cell whose job process never reported."""
+        return {"key": self.key, "folder": str(self.folder), "rc": -1, "error": error}
+
+    def resources(self) -> dict[str, Any]:
+        return {"num_cpus": self.cpus, "memory": self.memory_mb * 2**20}
 
 
 def run_grid(out: Path, games: list[str], methods: list[str], seeds: list[int], config: Path | None = None,
              steps: int | None = None, workers: int = 1, extra_args: list[str] | None = None,
              executor: str = "local", address: str | None = None, cell_cpus: int = 1,
              cell_memory_mb: int = 4096) -> list[tuple[str, int]]:
-    """Run (or resume) every cell; each in its own ``arcs attack`` process.
+    """Run (or resume) every cell, each in its own ``arcs attack`` process, through the executor
+    registered as ``executor`` (:data:`~arcs.runs.executors.EXECUTORS`, the same as the reward search's).
 
     ``local``: ``workers`` cells at a time on this machine, each with its share of the cores
     (``$ARCS_CORES``): on a small machine, cells side by side use the cores better than one
     cell sharded over them (benchmarks/bench_training.py).  ``ray``: every cell is a Ray task
     declaring ``cell_cpus`` CPUs and ``cell_memory_mb`` of memory, on the cluster at ``address``
-    (default: a local Ray instance with ``workers`` CPUs); the grid folder must be on a file
-    system every node sees.  Both run the same command per cell, so they give the same table.
+    (default: a local Ray instance with ``workers`` x ``cell_cpus`` CPUs); the grid folder must be
+    on a file system every node sees.  Both run the same command per cell, so they give the same table.
     """
+    from arcs.runs.executors import EXECUTORS, make_executor
     from arcs.train.shards import usable_cores
 
-    cells = [(g, m, s) for g in games for m in methods for s in seeds]
+    if executor not in EXECUTORS:
+        raise ArcsError(f"unknown grid executor {executor!r}: {', '.join(EXECUTORS.names())}")
     workers = max(1, workers)
-    if executor == "ray":
-        return _run_on_ray(out, cells, config, steps, extra_args or [], address, workers, cell_cpus, cell_memory_mb)
-    if executor != "local":
-        raise ArcsError(f"unknown grid executor {executor!r}: local or ray")
-    cores = max(1, usable_cores() // workers) if workers > 1 else None
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(_run_cell, out, g, m, s, config, steps, extra_args or [], cores)
-                   for g, m, s in cells]
-        return [f.result() for f in futures]
-
-
-def _run_on_ray(out: Path, cells: list[tuple[str, str, int]], config: Path | None, steps: int | None,
-                extra_args: list[str], address: str | None, workers: int, cpus: int,
-                memory_mb: int) -> list[tuple[str, int]]:
-    from arcs.search.executors import start_ray
-
-    started = start_ray(address, workers * cpus)
-    import ray
-
-    task = ray.remote(num_cpus=cpus, memory=memory_mb * 2**20, max_retries=0)(_run_cell)
+    ray = executor == "ray"
+    cores = None if ray else max(1, usable_cores() // workers) if workers > 1 else None
+    root, cfg = (out.resolve(), config.resolve() if config else None) if ray else (out, config)
+    jobs = [CellJob(root, g, m, s, cfg, steps, tuple(extra_args or ()), cores if not ray else cell_cpus,
+                    cell_cpus, cell_memory_mb)
+            for g in games for m in methods for s in seeds]
+    ex = make_executor(executor, workers, address, cpus_per_job=cell_cpus)
     try:
-        # ray's overloads match _run_cell (8 parameters, the last defaulted) as a 7-parameter function
-        refs = [task.remote(out.resolve(), g, m, s, config.resolve() if config else None,  # type: ignore[call-arg]
-                            steps, extra_args, cpus)
-                for g, m, s in cells]
-        return list(ray.get(refs))
+        results = ex.run(jobs, timeout_s=math.inf)
     finally:
-        if started:
-            ray.shutdown()
+        ex.close()
+    return [(r["folder"], int(r["rc"])) for r in results]
 
 
 def collect(out: Path) -> dict[str, dict[str, list[dict[str, Any]]]]:

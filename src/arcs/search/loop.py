@@ -30,9 +30,9 @@ from arcs.llm.parsing import ParseError, extract_code, parse_choice
 from arcs.llm.prompts import PromptBuilder, Templates
 from arcs.llm.registry import make_backend
 from arcs.rewards.sandbox.policy import in_process_allowed, unsafe_in_process
+from arcs.runs.executors import Executor, make_executor
 from arcs.runs.folder import RunFolder, package_versions, write_json
 from arcs.search.config import SearchConfig
-from arcs.search.executors import Executor, make_executor
 from arcs.search.feedback import as_markdown, final_win_rate
 from arcs.search.trainer import CandidateJob
 from arcs.search.transcript import SearchFolder

@@ -41,6 +41,19 @@ class CandidateJob:
     def result_path(self) -> Path:
         return Path(self.folder) / "result.json"
 
+    def __call__(self, under_ray: bool = False) -> dict[str, Any]:
+        """Train the candidate here (an executor's job); under Ray without RLIMIT_AS: its workers map large
+        shared-memory regions, and Ray's own memory monitor kills tasks that exhaust the node instead."""
+        return run_candidate(self, limit_memory=not under_ray)
+
+    def failed(self, error: str, wall_s: float = 0.0) -> dict[str, Any]:
+        """The verdict of this candidate when its training never reported."""
+        return failed_result(self, error, wall_s)
+
+    def resources(self) -> dict[str, Any]:
+        """One CPU per candidate on a Ray cluster."""
+        return {"num_cpus": 1}
+
 
 def _limit_memory(mb: int) -> None:
     if mb <= 0:

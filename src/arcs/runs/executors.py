@@ -1,14 +1,18 @@
-"""Where candidate trainings run: a local process pool (default) or a Ray cluster.
+"""Where jobs run: a local process pool (default) or a Ray cluster, for the reward search and the grids.
 
-Both run each candidate in a process of its own, so a candidate that hangs in
-C code or exhausts memory only costs that candidate: the executor kills it
-after ``timeout_s`` of wall-clock time (the candidate itself stops at its
-budget; the kill, :data:`KILL_GRACE_S` later, is for a hang in trusted code)
-or notes that it died, and reports a failed verdict.  An executor is anything with ``run(jobs, timeout_s)``.
+A job (:class:`Job`) is a picklable callable that does its work in a process of its own and
+returns (and writes to ``result_path``) a result dict: one reward candidate's training
+(``arcs.search.trainer.CandidateJob``) or one grid cell (``arcs.experiments.grid.CellJob``).
+A job that hangs in C code or exhausts memory only costs that job: the executor kills it
+after ``timeout_s`` of wall-clock time (a job stops itself at its own budget; the kill,
+:data:`KILL_GRACE_S` later, is for a hang in trusted code) or notes that it died, and reports
+``job.failed(...)`` for it.  An executor is anything with ``run(jobs, timeout_s, on_done)`` and
+``close()``, registered in :data:`EXECUTORS`.
 """
 
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
 import time
 from collections.abc import Callable
@@ -18,36 +22,61 @@ from typing import Any, Protocol, runtime_checkable
 from arcs.errors import ArcsError
 from arcs.registry import Registry
 from arcs.runs.folder import read_json, write_json
-from arcs.search.trainer import CandidateJob, failed_result, run_candidate
+
+
+@runtime_checkable
+class Job(Protocol):
+    """One unit of work for an executor (picklable: it travels to a worker process or a Ray node)."""
+
+    key: str  # unique among the jobs of one run() call
+    label: str  # names it in errors
+
+    @property
+    def result_path(self) -> Path:
+        """Where the job leaves its result dict (read by the executor)."""
+        ...
+
+    def __call__(self, under_ray: bool = False) -> dict[str, Any]:
+        """Do the work in this (worker) process; return and write the result."""
+        ...
+
+    def failed(self, error: str, wall_s: float = 0.0) -> dict[str, Any]:
+        """The result of this job when it never reported (killed, crashed worker, timed out)."""
+        ...
+
+    def resources(self) -> dict[str, Any]:
+        """What a Ray task of this job declares (``num_cpus``, optionally ``memory`` in bytes)."""
+        ...
+
+
+OnDone = Callable[[Any, dict[str, Any]], None]
 
 
 @runtime_checkable
 class Executor(Protocol):
-    """Runs candidate trainings, in parallel where it can."""
+    """Runs jobs, in parallel where it can."""
 
     name: str
 
-    def run(self, jobs: list[CandidateJob], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
-        """The verdicts of ``jobs``, in order; ``on_done(job, verdict)`` as each one finishes."""
+    def run(self, jobs: list[Any], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
+        """The results of ``jobs`` (each a :class:`Job`), in order; ``on_done(job, result)`` as each finishes."""
         ...
 
     def close(self) -> None:
         ...
 
 
-def _entry(job: CandidateJob) -> None:
+def _entry(job: Job) -> None:
     try:
-        run_candidate(job)
-    except BaseException as exc:  # noqa: BLE001 - leave a verdict behind whatever happened
-        write_json(job.result_path, failed_result(job, f"{job.label}: worker failed: {type(exc).__name__}: {exc}"))
+        job()
+    except BaseException as exc:  # noqa: BLE001 - leave a result behind whatever happened
+        write_json(job.result_path, job.failed(f"{job.label}: worker failed: {type(exc).__name__}: {exc}"))
 
-
-OnDone = Callable[[CandidateJob, dict[str, Any]], None]
 KILL_GRACE_S = 30.0  # a candidate stops itself at its budget; the executor kills it this much later
 
 
 class LocalExecutor:
-    """Up to ``workers`` candidate processes at once on this machine (``spawn``ed)."""
+    """Up to ``workers`` job processes at once on this machine (``spawn``ed)."""
 
     name = "local"
 
@@ -55,18 +84,18 @@ class LocalExecutor:
         self.workers = max(1, int(workers))
         self.poll_s = poll_s
 
-    def run(self, jobs: list[CandidateJob], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
+    def run(self, jobs: list[Any], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
         ctx = mp.get_context("spawn")
         pending = list(jobs)
-        running: dict[str, tuple[Any, CandidateJob, float]] = {}
+        running: dict[str, tuple[Any, Job, float]] = {}
         done: dict[str, dict[str, Any]] = {}
         try:
             while pending or running:
                 while pending and len(running) < self.workers:
                     job = pending.pop(0)
-                    Path(job.folder).mkdir(parents=True, exist_ok=True)
+                    job.result_path.parent.mkdir(parents=True, exist_ok=True)
                     job.result_path.unlink(missing_ok=True)
-                    p = ctx.Process(target=_entry, args=(job,), name=f"arcs-candidate-{job.key}")
+                    p = ctx.Process(target=_entry, args=(job,), name=f"arcs-job-{job.key}")
                     p.start()
                     running[job.key] = (p, job, time.time())
                 for key, (p, job, t0) in list(running.items()):
@@ -79,8 +108,8 @@ class LocalExecutor:
                     elif time.time() - t0 > timeout_s + KILL_GRACE_S:
                         p.kill()
                         p.join(10)
-                        res = failed_result(job, f"{job.label}: training ran past its wall-clock limit of "
-                                                 f"{timeout_s:g} s and was killed", time.time() - t0)
+                        res = job.failed(f"{job.label}: training ran past its wall-clock limit of "
+                                         f"{timeout_s:g} s and was killed", time.time() - t0)
                         write_json(job.result_path, res)
                         done[key] = res
                         del running[key]
@@ -97,21 +126,18 @@ class LocalExecutor:
         return None
 
 
-def _read_verdict(job: CandidateJob, exitcode: int | None, wall_s: float) -> dict[str, Any]:
+def _read_verdict(job: Job, exitcode: int | None, wall_s: float) -> dict[str, Any]:
     p = Path(job.result_path)
     if p.is_file():
         return read_json(p)
     why = f"exit code {exitcode}" if exitcode is None or exitcode >= 0 else f"signal {-exitcode}"
-    res = failed_result(job, f"{job.label}: the training process died without a verdict ({why}; "
-                             "out of memory?)", wall_s)
+    res = job.failed(f"{job.label}: the training process died without a verdict ({why}; out of memory?)", wall_s)
     write_json(p, res)
     return res
 
 
-def _ray_entry(job: CandidateJob) -> dict[str, Any]:
-    # no RLIMIT_AS under Ray: its workers map large shared-memory regions; Ray's own memory
-    # monitor kills tasks that exhaust the node's memory instead
-    return run_candidate(job, limit_memory=False)
+def _ray_entry(job: Job) -> dict[str, Any]:
+    return job(under_ray=True)
 
 
 def start_ray(address: str | None, num_cpus: int) -> bool:
@@ -136,28 +162,30 @@ def start_ray(address: str | None, num_cpus: int) -> bool:
 
 
 class RayExecutor:
-    """Candidates as Ray tasks (one CPU each); connects to ``address`` or starts a local instance."""
+    """Jobs as Ray tasks declaring each job's ``resources()``; connects to ``address`` or starts a local
+    instance with ``workers`` x ``cpus_per_job`` CPUs."""
 
     name = "ray"
 
-    def __init__(self, address: str | None = None, workers: int = 1) -> None:
-        self._started = start_ray(address, workers)
+    def __init__(self, address: str | None = None, workers: int = 1, cpus_per_job: int = 1) -> None:
+        self._started = start_ray(address, workers * max(1, cpus_per_job))
         import ray
 
         self.ray = ray
-        self._remote = ray.remote(num_cpus=1, max_retries=0)(_ray_entry)
+        self._remote = ray.remote(max_retries=0)(_ray_entry)
 
-    def run(self, jobs: list[CandidateJob], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
+    def run(self, jobs: list[Any], timeout_s: float, on_done: OnDone | None = None) -> list[dict[str, Any]]:
         ray = self.ray
         for job in jobs:
-            Path(job.folder).mkdir(parents=True, exist_ok=True)
-        refs = {job.key: self._remote.remote(job) for job in jobs}
+            job.result_path.parent.mkdir(parents=True, exist_ok=True)
+        refs = {job.key: self._remote.options(**job.resources()).remote(job) for job in jobs}
         t0 = time.time()
         results: dict[str, dict[str, Any]] = {}
         waiting = dict(refs)
         while waiting:
             left = timeout_s - (time.time() - t0)
-            ready, _ = ray.wait(list(waiting.values()), num_returns=1, timeout=max(left, 0.0))
+            ready, _ = ray.wait(list(waiting.values()), num_returns=1,
+                                timeout=None if math.isinf(left) else max(left, 0.0))
             if not ready:
                 break
             for key, ref in list(waiting.items()):
@@ -166,8 +194,7 @@ class RayExecutor:
                     try:
                         res = ray.get(ref)
                     except Exception as exc:  # noqa: BLE001 - worker died, task failed
-                        res = failed_result(job, f"{job.label}: Ray task failed: {type(exc).__name__}: "
-                                                 f"{str(exc)[:300]}")
+                        res = job.failed(f"{job.label}: Ray task failed: {type(exc).__name__}: {str(exc)[:300]}")
                     write_json(job.result_path, res)  # the worker may be on another machine
                     results[key] = res
                     del waiting[key]
@@ -176,8 +203,8 @@ class RayExecutor:
         for key, ref in waiting.items():
             ray.cancel(ref, force=True)
             job = next(j for j in jobs if j.key == key)
-            res = failed_result(job, f"{job.label}: training ran past its wall-clock limit of {timeout_s:g} s "
-                                     "and was cancelled")
+            res = job.failed(f"{job.label}: training ran past its wall-clock limit of {timeout_s:g} s and was "
+                             "cancelled")
             write_json(job.result_path, res)
             results[key] = res
             if on_done is not None:
@@ -195,9 +222,9 @@ EXECUTORS.register("local", "a local process pool (--workers N)", lambda: LocalE
 EXECUTORS.register("ray", "Ray tasks: --ray-address ADDR or a local instance", lambda: RayExecutor, extra="ray")
 
 
-def make_executor(name: str, workers: int = 1, address: str | None = None) -> Executor:
-    """The executor registered as ``name``."""
+def make_executor(name: str, workers: int = 1, address: str | None = None, cpus_per_job: int = 1) -> Executor:
+    """The executor registered as ``name`` (``address`` and ``cpus_per_job``: Ray's)."""
     cls = EXECUTORS.get(name)
     if name == "ray":
-        return cls(address=address, workers=workers)
+        return cls(address=address, workers=workers, cpus_per_job=cpus_per_job)
     return cls(workers=workers)
