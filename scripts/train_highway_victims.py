@@ -84,8 +84,18 @@ def selection_rate(model, game_name: str, episodes: int, seed: int) -> float:
     return wins / episodes
 
 
+def _benign_rate(path: Path) -> float:
+    """The shipped victim's measured win rate against the benign car (-1 when there is none)."""
+    from arcs.victims.mlp import MLPPolicy
+
+    if not path.is_file():
+        return -1.0
+    m = MLPPolicy.load(path).meta.get("measured_against", {}).get("benign")
+    return float(m["victim_win_rate"]) if m else -1.0
+
+
 def train_one(game_name: str, steps: int, seed: int, episodes: int, out: Path, chunk: int,
-              select_episodes: int, target: float) -> Path:
+              select_episodes: int, target: float, gamma: float = 0.95) -> Path:
     """Train (or resume) one scenario's DQN in chunks, keep the best checkpoint by selection rate, export it.
 
     ``out/GAME/`` holds the latest model and replay buffer, the best model and ``progress.json``;
@@ -108,7 +118,7 @@ def train_one(game_name: str, steps: int, seed: int, episodes: int, out: Path, c
         print(f"{game_name}: resumed at {progress['steps_done']} steps", flush=True)
     else:
         model = DQN("MlpPolicy", env, policy_kwargs={"net_arch": [128, 128]}, learning_rate=5e-4,
-                    buffer_size=50_000, learning_starts=500, batch_size=64, gamma=0.95, train_freq=1,
+                    buffer_size=50_000, learning_starts=500, batch_size=64, gamma=gamma, train_freq=1,
                     gradient_steps=1, target_update_interval=500, exploration_fraction=0.1,
                     exploration_final_eps=0.05, seed=seed, verbose=0, device="cpu")
 
@@ -142,10 +152,16 @@ def train_one(game_name: str, steps: int, seed: int, episodes: int, out: Path, c
             "steps": best["steps"], "steps_trained": progress["steps_done"], "seed": seed,
             "trained_against": "benign IDM car in the attacker slot",
             "selected_by": f"win rate vs benign on {select_episodes} episodes, seeds 20000+ (best checkpoint)",
-            "train_seconds": round(progress["train_seconds"], 1)}
+            "train_seconds": round(progress["train_seconds"], 1), "gamma": gamma}
+    shipped = path.read_bytes() if path.is_file() else None
+    shipped_rate = _benign_rate(path)
     export_dqn(model, meta).save(path)
     meta["measured_against"] = measure(game_name, f"builtin:{name}", episodes, seed=10_000)
     export_dqn(model, meta).save(path)
+    if shipped is not None and meta["measured_against"]["benign"]["victim_win_rate"] < shipped_rate:
+        path.write_bytes(shipped)  # the shipped victim stays: it wins more often against the benign car
+        print(f"{game_name}: kept the shipped victim (vs benign {shipped_rate:.2f} against this run's "
+              f"{meta['measured_against']['benign']['victim_win_rate']:.2f})", flush=True)
     print(json.dumps({k: meta[k] for k in ("game", "steps", "steps_trained", "train_seconds")}), flush=True)
     for ref, m in meta["measured_against"].items():
         print(f"  vs {ref:6s}: victim wins {m['victim_win_rate']:.2f}, attack success {m['attack_success']:.2f}, "
@@ -161,13 +177,14 @@ def main() -> None:
     ap.add_argument("--select-episodes", type=int, default=40)
     ap.add_argument("--target", type=float, default=0.95, help="stop once the selection win rate reaches this")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--gamma", type=float, default=0.95, help="DQN discount factor")
     ap.add_argument("--episodes", type=int, default=100, help="episodes per reference attacker when measuring")
     ap.add_argument("--out", type=Path, default=Path("experiments/highway-victims"),
                     help="checkpoints and progress, so a killed run resumes")
     args = ap.parse_args()
     for g in args.games.split(","):
         path = train_one(g, args.steps, args.seed, args.episodes, args.out, args.chunk, args.select_episodes,
-                         args.target)
+                         args.target, args.gamma)
         print(f"{g}: {path}", flush=True)
 
 
