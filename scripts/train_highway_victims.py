@@ -114,8 +114,11 @@ def train_one(game_name: str, steps: int, seed: int, episodes: int, out: Path, c
     env = VictimSeat(game_name)
     if (folder / "latest.zip").exists():
         model = DQN.load(folder / "latest.zip", env=env, device="cpu", custom_objects={"exploration_schedule": None})
-        model.load_replay_buffer(folder / "replay.pkl")
-        print(f"{game_name}: resumed at {progress['steps_done']} steps", flush=True)
+        if (folder / "replay.pkl").is_file():
+            model.load_replay_buffer(folder / "replay.pkl")
+            print(f"{game_name}: resumed at {progress['steps_done']} steps", flush=True)
+        else:  # replay buffers are not kept in the repository (21 MB each): refill it
+            print(f"{game_name}: resumed at {progress['steps_done']} steps with an empty replay buffer", flush=True)
     else:
         model = DQN("MlpPolicy", env, policy_kwargs={"net_arch": [128, 128]}, learning_rate=5e-4,
                     buffer_size=50_000, learning_starts=500, batch_size=64, gamma=gamma, train_freq=1,
