@@ -323,5 +323,14 @@ def write_report(out: Path, title: str | None = None, command: str | None = None
                      f"| {c['config'].get('steps')} | {c['config'].get('eval_episodes')} | {v.get('arcs', '?')} | "
                      f"{v.get('torch', '?')} | {v.get('stable_baselines3', v.get('stable-baselines3', '?'))} |")
     lines += ["", "Every number is in `results.csv`."]
+    made_here = out / "report"
+    if (made_here / "transfer.md").is_file():  # the transfer matrix (arcs transfer) travels with the report
+        if dest.resolve() != made_here.resolve():
+            import shutil
+
+            for part in [made_here / "transfer.md", made_here / "transfer.csv", *made_here.glob("transfer_*.png")]:
+                if part.is_file():
+                    shutil.copy2(part, dest / part.name)
+        lines += ["", "The transfer matrix (every attacker against every victim): [transfer.md](transfer.md)."]
     (dest / "report.md").write_text("\n".join(lines) + "\n")
     return dest / "report.md"
