@@ -1,6 +1,6 @@
 description: attack success of the six methods per game (the paper's Table 1)
 variants:
-  fast:   # the built-in games on a 2-core machine (not yet timed end to end)
+  fast:   # the built-in games on a 2-core machine: 61 min of wall time, 2026-12-15, cores shared with other jobs
     games: [sumo2d, pass2d]
     methods: [baseline1, baseline1cs, baseline2, baseline2cs, ar, arcs]
     seeds: [0, 1, 2]

@@ -1,6 +1,6 @@
 description: attackers against other victims of their game (transfer, as Gleave et al. show it)
 variants:
-  fast:   # the built-in games have one trained victim each; the matrix adds the idle and random drivers
+  fast:   # the built-in games have one trained victim each; the matrix adds the idle and random drivers (6 min, 2 cores)
     games: [sumo2d, pass2d]
     methods: [baseline1, baseline2]
     seeds: [0, 1]
