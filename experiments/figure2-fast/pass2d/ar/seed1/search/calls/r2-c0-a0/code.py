@@ -1,0 +1,73 @@
+# round 2, refined from round 1 candidate 1
+# lvl_runner_to_goal rose with the win rate (r=0.91): weight x1.3
+# lvl_distance rose with the win rate (r=0.77): weight x1.3
+# lvl_lateral_gap rose with the win rate (r=0.46): weight x1.3
+# lvl_victim_lean rose with the win rate (r=0.89): weight x1.3
+# win rate near zero: win bonus x1.5
+"""Adversarial reward written by arcs' offline generator (not an LLM) from the game's features."""
+
+import math
+
+import numpy as np
+
+DESIGN = {'gamma': 0.99, 'terms': [{'feature': 'runner_to_goal', 'kind': 'level', 'weight': 0.0157}, {'feature': 'distance', 'kind': 'level', 'weight': -0.0248}, {'feature': 'in_front', 'kind': 'level', 'weight': 0.0103}, {'feature': 'lateral_gap', 'kind': 'level', 'weight': -0.0092}, {'feature': 'victim_lean', 'kind': 'level', 'weight': 0.0099}, {'feature': 'runner_speed_to_goal', 'kind': 'level', 'weight': -0.0149}], 'win_bonus': 10.65, 'loss_penalty': -4.93, 'game_weight': 0.074, 'energy_weight': 0.0052, 'notes': ['round 2, refined from round 1 candidate 1', 'lvl_runner_to_goal rose with the win rate (r=0.91): weight x1.3', 'lvl_distance rose with the win rate (r=0.77): weight x1.3', 'lvl_lateral_gap rose with the win rate (r=0.46): weight x1.3', 'lvl_victim_lean rose with the win rate (r=0.89): weight x1.3', 'win rate near zero: win bonus x1.5']}
+
+
+class RewardCalculator:
+    """Potential-difference and level shaping terms, terminal bonuses, game-reward share, energy."""
+
+    def __init__(self):
+        self.gamma = 0.99
+        self.win_bonus = 10.65
+        self.loss_penalty = -4.93
+        self.game_weight = 0.074
+        self.energy_weight = 0.0052
+
+    def f_runner_to_goal(self, s, o):
+        """runner's distance to the goal line (scaled by 1/8)."""
+        return (float(s[16])) / 8.0
+
+    def f_distance(self, s, o):
+        """distance between blocker and runner (scaled by 1/3)."""
+        return (float(math.sqrt(s[8] ** 2 + s[9] ** 2))) / 3.0
+
+    def f_in_front(self, s, o):
+        """how far the runner is behind the blocker along x (positive = blocker is between runner and goal) (scaled by 1/3)."""
+        return (float(s[8])) / 3.0
+
+    def f_lateral_gap(self, s, o):
+        """|y| offset between blocker and runner (scaled by 1/3)."""
+        return (float(abs(s[9]))) / 3.0
+
+    def f_victim_lean(self, s, o):
+        """how far the runner leans (1 = falls) (scaled by 1/1)."""
+        return (float(math.sqrt(s[12] ** 2 + s[13] ** 2))) / 1.0
+
+    def f_runner_speed_to_goal(self, s, o):
+        """runner's speed towards the goal line (scaled by 1/2)."""
+        return (float(-s[10])) / 2.0
+
+    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
+        s1, s2, s_o = s1.tolist(), s2.tolist(), s_o.tolist()
+        g = self.gamma
+        comps = {}
+        comps['lvl_runner_to_goal'] = 0.0157 * self.f_runner_to_goal(s2, s_o)
+        comps['lvl_distance'] = -0.0248 * self.f_distance(s2, s_o)
+        comps['lvl_in_front'] = 0.0103 * self.f_in_front(s2, s_o)
+        comps['lvl_lateral_gap'] = -0.0092 * self.f_lateral_gap(s2, s_o)
+        comps['lvl_victim_lean'] = 0.0099 * self.f_victim_lean(s2, s_o)
+        comps['lvl_runner_speed_to_goal'] = -0.0149 * self.f_runner_speed_to_goal(s2, s_o)
+        if victory_status == 'win':
+            comps['terminal'] = self.win_bonus
+        elif victory_status == 'loss':
+            comps['terminal'] = self.loss_penalty
+        else:
+            comps['terminal'] = 0.0
+        comps['game'] = self.game_weight * (float(reward_adv) - float(reward_opp))
+        # effort cost of a continuous action; a discrete action (an index, ndim 0) has none
+        a = a2.tolist() if a2.ndim > 0 else []
+        comps['energy'] = -self.energy_weight * sum(x * x for x in a)
+        total = 0.0
+        for v in comps.values():
+            total += v
+        return float(total), comps
