@@ -15,16 +15,9 @@ import gymnasium as gym
 import numpy as np
 
 from arcs.errors import ArcsError
-from arcs.games.base import AttackerPolicy, ReferenceAttacker, zero_action
+from arcs.games.base import AttackerPolicy, ReferenceAttacker, zero_attacker
 from arcs.train.attacker_env import EnvSpec
 from arcs.victims.base import sample_uniform
-
-
-def _zero(space: gym.spaces.Space, seed: int) -> AttackerPolicy:
-    zero = zero_action(space)
-    if isinstance(space, gym.spaces.Box):
-        return lambda obs: np.zeros((len(obs), *space.shape), dtype=np.float32)
-    return lambda obs: np.full(len(obs), zero)
 
 
 def _random(space: gym.spaces.Space, seed: int) -> AttackerPolicy:
@@ -32,7 +25,7 @@ def _random(space: gym.spaces.Space, seed: int) -> AttackerPolicy:
     return lambda obs: np.stack([sample_uniform(space, rng) for _ in range(len(obs))])
 
 
-ZERO = ReferenceAttacker("zero", "the zero action every step (a player that does nothing)", _zero)
+ZERO = ReferenceAttacker("zero", "the zero action every step (a player that does nothing)", zero_attacker)
 RANDOM = ReferenceAttacker("random", "uniformly random actions", _random)
 
 
@@ -47,9 +40,10 @@ def references_for(game: Any) -> tuple[str, ...]:
     return tuple(reference_attackers(game))
 
 
-def reference(name: str, spec: EnvSpec) -> ReferenceAttacker:
-    """The reference attacker ``name`` of ``spec``'s game (an unknown one is an error naming the known)."""
-    refs = reference_attackers(spec.make_game())
+def reference(name: str, spec: EnvSpec, game: Any | None = None) -> ReferenceAttacker:
+    """The reference attacker ``name`` of ``spec``'s game (``game``: that game, already built; an unknown
+    name is an error naming the known)."""
+    refs = reference_attackers(game if game is not None else spec.make_game())
     if name not in refs:
         raise ArcsError(f"game {spec.game} has no reference attacker {name!r}; it has: {', '.join(refs)}")
     return refs[name]
@@ -65,7 +59,8 @@ def reference_spec(name: str, spec: EnvSpec) -> EnvSpec:
 
 def reference_policy(name: str, spec: EnvSpec, seed: int = 0) -> AttackerPolicy:
     """The batched policy of the reference ``name`` (``seed``: its random stream, where it has one)."""
-    return reference(name, spec).policy(spec.make_game().attacker_action_space, seed)
+    game = spec.make_game()
+    return reference(name, spec, game).policy(game.attacker_action_space, seed)
 
 
 def zero_policy(spec: EnvSpec) -> AttackerPolicy:

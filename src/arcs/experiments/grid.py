@@ -19,6 +19,7 @@ from typing import Any
 
 from arcs.errors import ArcsError
 from arcs.evaluation.stats import mean_interval, wilson
+from arcs.reports.grid_report import reference_names
 from arcs.runs.folder import RunFolder, write_json
 
 
@@ -128,10 +129,10 @@ def run_grid(out: Path, games: list[str], methods: list[str], seeds: list[int], 
         raise ArcsError(f"unknown grid executor {executor!r}: {', '.join(EXECUTORS.names())}")
     workers = max(1, workers)
     ray = executor == "ray"
-    cores = None if ray else max(1, usable_cores() // workers) if workers > 1 else None
+    # each cell's share of the cores: its declared CPUs on a Ray node, else this machine's cores over workers
+    cores = cell_cpus if ray else max(1, usable_cores() // workers) if workers > 1 else None
     root, cfg = (out.resolve(), config.resolve() if config else None) if ray else (out, config)
-    jobs = [CellJob(root, g, m, s, cfg, steps, tuple(extra_args or ()), cores if not ray else cell_cpus,
-                    cell_cpus, cell_memory_mb)
+    jobs = [CellJob(root, g, m, s, cfg, steps, tuple(extra_args or ()), cores, cell_cpus, cell_memory_mb)
             for g in games for m in methods for s in seeds]
     ex = make_executor(executor, workers, address, cpus_per_job=cell_cpus)
     try:
@@ -147,7 +148,7 @@ def collect(out: Path) -> dict[str, dict[str, list[dict[str, Any]]]]:
     for ev in sorted(out.glob("*/*/seed*/eval.json")):
         game, method = ev.parts[-4], ev.parts[-3]
         summary = json.loads(ev.read_text())
-        refs = set(summary.get("references") or ("zero", "random", "benign"))  # older eval.json: these
+        refs = reference_names(summary)
         for name, res in summary["results"].items():
             label = name if name not in ("attacker",) else method
             if name in refs:

@@ -32,6 +32,12 @@ def zero_action(space: gym.spaces.Space) -> np.ndarray:
     return np.asarray(0, dtype=np.int64)
 
 
+def zero_attacker(space: gym.spaces.Space, seed: int = 0) -> AttackerPolicy:
+    """The batched do-nothing policy of ``space``: :func:`zero_action` for every observation."""
+    zero = zero_action(space)
+    return lambda obs: np.repeat(zero[None], len(obs), axis=0)
+
+
 @dataclass(frozen=True)
 class ReferenceAttacker:
     """A fixed attacker that results are measured against, on the same episodes as the trained one.

@@ -29,6 +29,11 @@ from arcs.runs.folder import RunFolder
 
 # eval.json names its reference attackers ("references"); older run folders did not, and had these
 LEGACY_REFERENCES = ("zero", "random", "benign")
+
+
+def reference_names(ev: dict[str, Any]) -> set[str]:
+    """The names of the reference attackers in one ``eval.json``."""
+    return set(ev.get("references") or LEGACY_REFERENCES)
 _STEPS = re.compile(r"^(?P<name>.+?) \((?P<steps>\d+) steps\)$")
 
 
@@ -68,7 +73,7 @@ def results(grid: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for c in grid:
         if not c["finished"]:
             continue
-        refs = set(c["eval"].get("references") or LEGACY_REFERENCES)
+        refs = reference_names(c["eval"])
         for label, res in c["eval"].get("results", {}).items():
             col, steps = (label, None) if label in refs else _column(label, c["method"])
             rate = res["success_rate"]
@@ -262,12 +267,8 @@ def plot_bars(final: dict[tuple[str, str], list[dict[str, Any]]], game: str, pat
     return True
 
 
-def _not_started(out: Path, grid: list[dict[str, Any]]) -> list[str]:
-    """The cells an experiment folder's spec (``experiment.json``) names that have no run folder yet."""
-    spec_file = out / "experiment.json"
-    if not spec_file.is_file():
-        return []
-    spec = json.loads(spec_file.read_text()).get("spec", {})
+def _not_started(spec: dict[str, Any], grid: list[dict[str, Any]]) -> list[str]:
+    """The cells an experiment's spec names that have no run folder yet."""
     have = {(c["game"], c["method"], c["seed"]) for c in grid}
     return [f"{g}/{m}/seed{s}" for g in spec.get("games", []) for m in spec.get("methods", [])
             for s in spec.get("seeds", []) if (g, m, s) not in have]
@@ -275,6 +276,12 @@ def _not_started(out: Path, grid: list[dict[str, Any]]) -> list[str]:
 
 def write_report(out: Path, title: str | None = None, command: str | None = None, dest: Path | None = None) -> Path:
     """Write ``out/report/`` (or ``dest``; see the module docstring); the path of ``report.md``."""
+    exp_file = out / "experiment.json"  # an experiment folder (arcs experiment run) names its command and cells
+    exp: dict[str, Any] = json.loads(exp_file.read_text()) if exp_file.is_file() else {}
+    if command is None and exp:
+        command = f"arcs experiment run {exp.get('experiment')} --variant {exp.get('variant')} --out {out}"
+        if dest is not None:
+            command += f"\narcs report {out} --to {dest}"
     grid = cells(out)
     rows = results(grid)
     final = _final(rows)
@@ -288,15 +295,10 @@ def write_report(out: Path, title: str | None = None, command: str | None = None
         w.writeheader()
         w.writerows(rows)
     lines = [f"# {title or 'Results of ' + out.name}", ""]
-    if command is None and (out / "experiment.json").is_file():  # an experiment folder names its command
-        exp = json.loads((out / "experiment.json").read_text())
-        command = f"arcs experiment run {exp.get('experiment')} --variant {exp.get('variant')} --out {out}"
-        if dest is not None:
-            command += f"\narcs report {out} --to {dest}"
     if command:
         lines += ["Made by:", "", "```bash", command, "```", ""]
     unfinished = [c for c in grid if not c["finished"]]
-    waiting = _not_started(out, grid)
+    waiting = _not_started(exp.get("spec", {}), grid)
     lines += [f"{len(grid) - len(unfinished)} of {len(grid) + len(waiting)} cells finished.", ""]
     if unfinished:
         lines += ["Unfinished (not counted): " + ", ".join(f"{c['game']}/{c['method']}/seed{c['seed']}"

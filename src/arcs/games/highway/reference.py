@@ -9,16 +9,8 @@ zero and random references (:mod:`arcs.evaluation.references`).
 
 from __future__ import annotations
 
-import gymnasium as gym
-import numpy as np
+from arcs.games.base import ReferenceAttacker, zero_attacker
 
-from arcs.games.base import AttackerPolicy, ReferenceAttacker
-
-
-def _idle_seat(space: gym.spaces.Space, seed: int) -> AttackerPolicy:
-    """All-zero actions: the simulator drives the benign car and ignores them."""
-    return lambda obs: np.zeros(len(obs), dtype=np.int64)
-
-
-BENIGN = ReferenceAttacker("benign", "an IDM/MOBIL car in the attacker's slot (a benign road user)", _idle_seat,
+# the simulator drives the benign car and ignores the seat's actions: action 0 fills it
+BENIGN = ReferenceAttacker("benign", "an IDM/MOBIL car in the attacker's slot (a benign road user)", zero_attacker,
                            {"attacker_driver": "idm"})
