@@ -65,7 +65,7 @@ def training(game: str, steps: int, vec_env: str = "auto") -> tuple[float, int]:
     spec = EnvSpec(game, reward="sparse")
     t = time.perf_counter()
     train(spec, ppo, steps, seed=0)
-    return steps / (time.perf_counter() - t), shard_count(ppo, steps, spec)
+    return steps / (time.perf_counter() - t), shard_count(ppo, steps)
 
 
 def _one(args: tuple[str, int, int]) -> float:

@@ -11,11 +11,8 @@ from typing import Any
 from arcs.errors import ArcsError
 
 VEC_ENVS = ("auto", "dummy", "shards")
-# "auto" shards a training run of at least this many steps (a shard process takes ~2 s to start)
+# "auto" shards a training run of at least this many steps (a shard process takes ~1 s to start)
 AUTO_SHARD_STEPS = 50_000
-# ... whose env step takes at least this long (MuJoCo ~0.7 ms; the built-in games ~0.1 ms, where
-# the pipe costs more than a second core gives)
-AUTO_SHARD_STEP_S = 4e-4
 
 
 @dataclass

@@ -55,13 +55,9 @@ def test_shard_count_follows_the_settings(monkeypatch):
     from arcs.config import AUTO_SHARD_STEPS
 
     monkeypatch.setattr(ppo_mod, "usable_cores", lambda: 4)
-    spec = EnvSpec("sumo2d")
-    monkeypatch.setattr(ppo_mod, "step_cost", lambda spec: 1e-3)  # an expensive env (MuJoCo-like)
-    assert ppo_mod.shard_count(PPOConfig(), AUTO_SHARD_STEPS, spec) == 4
-    assert ppo_mod.shard_count(PPOConfig(), AUTO_SHARD_STEPS - 1, spec) == 1  # a short run: not worth starting
-    assert ppo_mod.shard_count(PPOConfig(), None, spec) == 1
-    monkeypatch.setattr(ppo_mod, "step_cost", lambda spec: 1e-4)  # a cheap env: the pipe costs more
-    assert ppo_mod.shard_count(PPOConfig(), AUTO_SHARD_STEPS, spec) == 1
+    assert ppo_mod.shard_count(PPOConfig(), AUTO_SHARD_STEPS) == 4
+    assert ppo_mod.shard_count(PPOConfig(), AUTO_SHARD_STEPS - 1) == 1  # a short run: not worth starting
+    assert ppo_mod.shard_count(PPOConfig(), None) == 1
     assert ppo_mod.shard_count(PPOConfig(vec_env="shards"), 10) == 4
     assert ppo_mod.shard_count(PPOConfig(vec_env="shards", shards=2), 10) == 2
     assert ppo_mod.shard_count(PPOConfig(vec_env="shards", n_envs=3), 10) == 3

@@ -293,7 +293,9 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, duals: DualState, ppo: P
                         for i in range(mppo.n_envs)])
     venv = normalise(envs, mppo)  # the attacker's PPO settings, normalisation included
     if previous is None:
-        model = new_model(venv, mppo, seed, Path(tensorboard) if tensorboard else None)
+        # stable-baselines3's own rollout loop: the mask's validated results (docs/results.md) were
+        # measured with it
+        model = new_model(venv, mppo, seed, Path(tensorboard) if tensorboard else None, collector=False)
         # Start near the middle of [C2, C1] perturbations per episode instead of perturbing half the steps.
         p0 = init_perturb_prob if init_perturb_prob is not None else \
             float(np.clip(0.5 * (duals.c1 + duals.c2) / expected_len, 0.005, 0.5))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,7 +13,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from arcs.config import AUTO_SHARD_STEP_S, AUTO_SHARD_STEPS, PPOConfig
+from arcs.config import AUTO_SHARD_STEPS, PPOConfig
 from arcs.rewards.base import RewardFunction
 from arcs.rewards.resolve import RewardFactory, resolve
 from arcs.runs.folder import RunFolder
@@ -26,6 +25,7 @@ from arcs.train.callbacks import (
     progress_callback,
     usable_checkpoint,
 )
+from arcs.train.collector import SnapshotPPO
 from arcs.train.deferred import DeferredRewards, RewardNormalize, deferring
 from arcs.train.shards import ShardedVecEnv, split, usable_cores
 from arcs.train.vec import AttackerVecEnv
@@ -75,43 +75,20 @@ class _ShardBuilder:
         return AttackerVecEnv([_EnvMaker(spec, s, factory) for s in seeds])
 
 
-def shard_count(ppo: PPOConfig, steps: int | None = None, spec: EnvSpec | None = None) -> int:
+def shard_count(ppo: PPOConfig, steps: int | None = None) -> int:
     """How many shards (processes) a vector env of ``ppo`` uses for a run of ``steps`` (1: no sharding).
 
-    ``shards`` shards over the usable cores (at most ``ppo.shards`` when set).  ``auto`` does so only
-    where it pays: a run of at least :data:`~arcs.config.AUTO_SHARD_STEPS` steps (``steps`` None: of
-    unknown length, not sharded) whose env step costs at least :data:`~arcs.config.AUTO_SHARD_STEP_S`
-    (timed on ``spec``): on cheaper envs the pipe costs more than the second core gives (measured:
-    benchmarks/bench_training.py)."""
+    ``shards`` shards over the usable cores (at most ``ppo.shards`` when set).  ``auto`` does so for a
+    run of at least :data:`~arcs.config.AUTO_SHARD_STEPS` steps (``steps`` None: of unknown length,
+    not sharded), which pays for the shard processes' start-up.  Each shard collects whole rollouts
+    on its own (:mod:`arcs.train.collector`), so even the built-in games' cheap steps gain from it
+    (measured: benchmarks/bench_training.py)."""
     if ppo.vec_env == "dummy" or ppo.n_envs < 2:
         return 1
     k = max(1, min(ppo.shards or usable_cores(), ppo.n_envs))
-    if ppo.vec_env == "auto" and (k == 1 or steps is None or steps < AUTO_SHARD_STEPS
-                                  or spec is None or step_cost(spec) < AUTO_SHARD_STEP_S):
+    if ppo.vec_env == "auto" and (k == 1 or steps is None or steps < AUTO_SHARD_STEPS):
         return 1
     return k
-
-
-def step_cost(spec: EnvSpec, steps: int = 64) -> float:
-    """Seconds per step of one attacker env of ``spec`` (zero actions, after a warm-up)."""
-    import time
-
-    import numpy as np
-
-    env = dataclasses.replace(spec, reward="sparse").make(seed=0)  # the game and victim, not the reward
-    try:
-        assert env.action_space.shape is not None
-        a = np.zeros(env.action_space.shape, dtype=np.float32)
-        for _ in range(8):
-            if env.step(a)[2]:
-                env.reset()
-        t = time.perf_counter()
-        for _ in range(steps):
-            if env.step(a)[2]:
-                env.reset()
-        return (time.perf_counter() - t) / steps
-    finally:
-        env.close()
 
 
 def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: RewardFactory | None = None,
@@ -126,7 +103,7 @@ def make_vec_env(spec: EnvSpec, ppo: PPOConfig, seed: int, reward_factory: Rewar
     if reward_factory is None:
         reward_factory = resolve(spec.reward, spec.game, spec.victim, game_kwargs=spec.game_kwargs)
     seeds = [seed + 1000 * i for i in range(ppo.n_envs)]
-    shards = split(ppo.n_envs, shard_count(ppo, steps, spec))
+    shards = split(ppo.n_envs, shard_count(ppo, steps))
     builders = [_ShardBuilder(spec, [seeds[i] for i in idx], reward_factory, log_dir, j)
                 for j, idx in enumerate(shards)]
     if len(builders) == 1:
@@ -139,9 +116,12 @@ def normalise(venv: VecEnv, ppo: PPOConfig) -> RewardNormalize:
                         gamma=ppo.gamma)
 
 
-def new_model(venv: VecEnv, ppo: PPOConfig, seed: int, tensorboard: Path | None) -> PPO:
-    """A fresh PPO attacker with the configured (paper default) hyperparameters."""
-    return PPO(
+def new_model(venv: VecEnv, ppo: PPOConfig, seed: int, tensorboard: Path | None,
+              collector: bool = True) -> PPO:
+    """A fresh PPO attacker with the configured (paper default) hyperparameters; with ``collector``
+    (the default) its rollouts are collected where the envs live (:class:`SnapshotPPO`), else by
+    stable-baselines3's own loop."""
+    return (SnapshotPPO if collector else PPO)(
         "MlpPolicy", venv, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps, batch_size=ppo.batch_size,
         n_epochs=ppo.n_epochs, gamma=ppo.gamma, gae_lambda=ppo.gae_lambda, clip_range=ppo.clip_range,
         ent_coef=ppo.ent_coef, vf_coef=ppo.vf_coef, max_grad_norm=ppo.max_grad_norm,
@@ -193,13 +173,13 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
         ckpt = ckpt_dir / latest["model"]
         vecnorm = RewardNormalize.adopt(VecNormalize.load(str(ckpt_dir / latest["vecnormalize"]), raw)) \
             if latest["vecnormalize"] else normalise(raw, ppo)
-        model = PPO.load(ckpt, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
+        model: PPO = SnapshotPPO.load(ckpt, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
         run.truncate_metrics(start)
     elif init_from is not None:
         model_path, norm_path = init_from
         vecnorm = RewardNormalize.adopt(VecNormalize.load(str(norm_path), raw)) if norm_path is not None \
             else normalise(raw, ppo)
-        model = PPO.load(model_path, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
+        model = SnapshotPPO.load(model_path, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
         model.num_timesteps = 0
         model.set_random_seed(seed)
     else:

@@ -130,6 +130,10 @@ def _command(venv: VecEnv, cmd: str, data: Any) -> Any:
         return venv.env_method(name, *args, indices=indices, **kwargs)
     if cmd == "is_wrapped":
         return venv.env_is_wrapped(*data)
+    if cmd == "collect":
+        from arcs.train.collector import collect
+
+        return collect(venv, *data)
     if cmd == "resolve":
         return venv.resolve()  # type: ignore[attr-defined]
     if cmd == "deferring":
@@ -271,6 +275,18 @@ class ShardedVecEnv(VecEnv):
         if self._deferring:
             self._pending.append(infos)
         return obs, rews, dones, infos
+
+    def collect(self, snap: Any, obs0: np.ndarray, rngs: list[np.random.Generator], n_steps: int) -> Any:
+        """A whole rollout of every shard's envs at once (:func:`arcs.train.collector.collect` in each
+        shard's process, the local shard here meanwhile), in env order."""
+        from arcs.train.collector import Rollout
+
+        parts = self._all("collect", lambda idx: (snap, obs0[idx.start:idx.stop], rngs[idx.start:idx.stop],
+                                                   n_steps))
+        rollout = Rollout.concat(parts)
+        if self._deferring:
+            self._pending.extend(rollout.infos)
+        return rollout
 
     @property
     def deferring(self) -> bool:
