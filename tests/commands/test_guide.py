@@ -31,3 +31,27 @@ def test_guide_block_runs(block, tmp_path):
         out = subprocess.run([sys.executable, "-m", "arcs", *args[1:]], cwd=tmp_path, env=env,
                              capture_output=True, text=True, timeout=600)
         assert out.returncode == 0, f"{line}\n{out.stdout[-2000:]}\n{out.stderr[-2000:]}"
+
+
+UNTESTED = [b for b in re.findall(r"```bash\n(.*?)```", GUIDE.read_text(), flags=re.S) if b not in BLOCKS]
+
+
+def test_every_command_of_the_guide_parses_and_names_what_exists():
+    """The long-running blocks (not run here): each ``arcs`` line parses against the CLI, and the
+    experiments, variants and files it names exist; every other line is a known tool's."""
+    import yaml
+
+    from arcs.commands import build_parser
+
+    lines = [ln.strip() for b in UNTESTED for ln in b.splitlines() if ln.strip()]
+    assert lines, "the guide's untested blocks hold commands"
+    for line in lines:
+        args = shlex.split(line)
+        if args[0] == "ray":
+            assert args[1] == "up" and yaml.safe_load((ROOT / args[2]).read_text()), line
+            continue
+        assert args[0] == "arcs", line
+        ns = build_parser().parse_args(args[1:])
+        if ns.command == "experiment" and ns.action == "run":
+            data = yaml.safe_load((ROOT / "configs" / "experiments" / f"{ns.name}.yaml").read_text())
+            assert ns.variant in data["variants"], line

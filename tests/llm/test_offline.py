@@ -144,3 +144,16 @@ def test_feedback_details_use_the_papers_names():
     line = next(ln for ln in p.splitlines() if ln.startswith("{'timesteps'"))
     assert json.loads(line.replace("'", '"'))["winning_rate"] == 0.25
     assert "it broke" in p
+
+
+def test_offline_evaluator_says_when_a_tie_was_broken():
+    def view(label, reward):
+        rows = fb([0.0, 0.0, 0.0], {})
+        for r in rows:
+            r["game_reward"] = reward
+        return CandidateView(label, "x", rows)
+
+    views = [view("a", -20.0), view("b", -5.0), view("c", -12.0)]
+    choice = parse_choice(OfflineBackend().evaluate(EvaluationRequest("r1-eval", 1, "s", "p", views)).text, 3)
+    assert choice.index == 1
+    assert "3 candidates tie" in choice.reason and "broken by the final game reward" in choice.reason

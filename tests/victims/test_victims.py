@@ -60,7 +60,7 @@ def test_bad_victim_specs_give_clear_errors(tmp_path):
         load_victim("nosuch:thing", g)
     with pytest.raises(ArcsError, match="no built-in victim"):
         load_victim("builtin:nope", g)
-    with pytest.raises(ArcsError, match="expects 19-dimensional"):
+    with pytest.raises(ArcsError, match=r"expects observations Box\(-inf, inf, \(19,\), float32\) \(19-dimensional\) but game sumo2d gives its victim Box\(.*\(20,\)"):
         load_victim("builtin:pass2d", g)
     bad = tmp_path / "bad.zip"
     bad.write_bytes(b"not a zip")

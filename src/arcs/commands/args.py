@@ -74,17 +74,70 @@ def add_attacker_flags(p: argparse.ArgumentParser) -> None:
 
 
 def add_game_flags(p: argparse.ArgumentParser) -> None:
-    """Add the PettingZoo game flags (--victim-agent, --outcome)."""
+    """Add the PettingZoo game flags (--victim-agent, --outcome, --game-description, --obs-fields)."""
     p.add_argument("--victim-agent", help="for a PettingZoo game: the victim's agent name (the other agent attacks)")
     p.add_argument("--outcome", help="for a PettingZoo game: package.module:function deciding each episode's "
                                      "outcome (default: the sign of the victim's final reward)")
+    p.add_argument("--game-description", metavar="TEXT|@FILE",
+                   help="for a PettingZoo game: what the task is, in words, for the game's self-description "
+                        "and the reward-writing prompts (@FILE reads it from a file)")
+    p.add_argument("--obs-fields", metavar="NAME[:WIDTH],...",
+                   help="for a PettingZoo game: names of the observation's entries in order, e.g. "
+                        "own_pos:2,opp_pos:2,time (a width says how many entries a name covers; default 1)")
+
+
+def parse_obs_fields(text: str) -> list[Any]:
+    """``"own_pos:2,time"`` as ``[["own_pos", 2], "time"]`` (the PettingZoo adapter's ``obs_fields``)."""
+    from arcs.errors import ArcsError
+
+    out: list[Any] = []
+    for item in (t.strip() for t in text.split(",")):
+        if not item:
+            continue
+        name, sep, width = item.partition(":")
+        if not sep:
+            out.append(name)
+            continue
+        try:
+            n = int(width)
+        except ValueError:
+            n = 0
+        if not name or n < 1:
+            raise ArcsError(f"--obs-fields: {item!r} is not NAME or NAME:WIDTH with a whole WIDTH >= 1")
+        out.append([name, n])
+    if not out:
+        raise ArcsError("--obs-fields: give at least one name (NAME[:WIDTH],...)")
+    return out
 
 
 def apply_game_flags(args: argparse.Namespace, cfg: Any) -> None:
     """Copy the given game flags into ``cfg.game_kwargs``."""
+    from pathlib import Path
+
+    from arcs.errors import ArcsError
+
     for flag in ("victim_agent", "outcome"):
         if getattr(args, flag, None) is not None:
             cfg.game_kwargs[flag] = getattr(args, flag)
+    text = getattr(args, "game_description", None)
+    if text is not None:
+        if text.startswith("@"):
+            path = Path(text[1:]).expanduser()
+            if not path.is_file():
+                raise ArcsError(f"--game-description {text}: no file {path}")
+            text = path.read_text()
+        cfg.game_kwargs["description"] = text.strip()
+    if getattr(args, "obs_fields", None) is not None:
+        cfg.game_kwargs["obs_fields"] = parse_obs_fields(args.obs_fields)
+
+
+def game_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The game flags as ``make_game`` keyword arguments."""
+    from types import SimpleNamespace
+
+    holder = SimpleNamespace(game_kwargs={})
+    apply_game_flags(args, holder)
+    return holder.game_kwargs
 
 
 def console() -> Any:

@@ -5,14 +5,16 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from arcs.commands.args import console
+from arcs.commands.args import add_game_flags, console, game_kwargs
 from arcs.errors import ArcsError
 
 
 def add_parser(sub: Any) -> None:
     """Add the ``games``, ``victims`` and ``methods`` subcommands to the ``arcs`` parser."""
     g = sub.add_parser("games", help="list the games (or describe one)")
-    g.add_argument("name", nargs="?", help="print this game's full self-description")
+    g.add_argument("name", nargs="?", help="print this game's full self-description (a registered name, "
+                                           "or package.module:factory of a PettingZoo env or an arcs game)")
+    add_game_flags(g)
     v = sub.add_parser("victims", help="list victim schemes and shipped victims")
     v.add_argument("--game", help="show only victims for this game")
     sub.add_parser("methods", help="list the attack methods")
@@ -25,8 +27,9 @@ def cmd_games(args: argparse.Namespace) -> int:
     from arcs.games import GAMES, make_game
 
     if args.name:
+        kwargs = game_kwargs(args)
         try:
-            print(make_game(args.name).describe().as_text())
+            print(make_game(args.name, **kwargs).describe().as_text())
         except ArcsError as exc:
             from arcs.games.static import stored_description
 
@@ -36,7 +39,9 @@ def cmd_games(args: argparse.Namespace) -> int:
                 raise
             assert entry is not None  # a stored description is looked up for an entry only
             print(text.rstrip())
-            print(f"\n(to play it: pip install 'arcs[{entry.extra}]'; {exc})")
+            missing = getattr(exc.__cause__, "name", None) or getattr(exc.__context__, "name", None)
+            print(f"\n(described from stored data; to play it: pip install 'arcs[{entry.extra}]'"
+                  + (f", which installs {missing}" if missing else "") + ")")
         return 0
     t = Table(title="games")
     for col in ("name", "needs", "description"):
@@ -74,6 +79,17 @@ def cmd_victims(args: argparse.Namespace) -> int:
                   *(f"{m[k]['victim_win_rate']:.2f}" if k in m else "-" for k in ("zero", "random", "benign")),
                   "/".join(episodes) or "?", f"{meta.get('steps', '?')} steps")
     console().print(b)
+    from arcs.commands.zoo import zoo_victims
+
+    rows = zoo_victims(args.game)
+    if rows or not args.game:
+        z = Table(title="agent-zoo victims (MuJoCo games; `arcs zoo list` names them the same way)")
+        z.add_column("victim", no_wrap=True)
+        z.add_column("default")
+        z.add_column("file", overflow="fold")
+        for r in rows:
+            z.add_row(r["name"], "yes" if r["default"] else "", escape(r["where"]))
+        console().print(z)
     return 0
 
 

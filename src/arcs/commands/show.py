@@ -21,9 +21,16 @@ def cmd_show(args: argparse.Namespace) -> int:
 
     from arcs.runs.folder import RunFolder
 
-    folder = RunFolder.open(args.run)
+    run = args.run
+    if not (run / "config.json").is_file() and (run / "candidate.json").is_file() and (run / "train").is_dir():
+        run = run / "train"  # a reward-search candidate: its training run
+    folder = RunFolder.open(run)
     print(f"# {folder.path}: {folder.status().get('state', '?')}")
     print(yaml.safe_dump(folder.config(), sort_keys=False, default_flow_style=None).rstrip())
+    settings = resolved_method_settings(folder.config())
+    if settings:
+        print(f"# settings of method {folder.config().get('method')}, resolved (its defaults, then extra):")
+        print(yaml.safe_dump({"method_settings": settings}, sort_keys=False, default_flow_style=None).rstrip())
     ev = folder.path / "eval.json"
     if ev.is_file():
         results = json.loads(ev.read_text()).get("results", {})
@@ -32,6 +39,23 @@ def cmd_show(args: argparse.Namespace) -> int:
             if isinstance(rate, dict) and {"value", "low", "high"} <= set(rate):
                 print(f"# {name}: success {rate['value']:.3f} [{rate['low']:.3f}, {rate['high']:.3f}]")
     return 0
+
+
+def resolved_method_settings(raw: dict[str, Any]) -> dict[str, Any]:
+    """The run's method settings as the method ran them (typed defaults, ``extra``, budgets derived from
+    ``steps``); empty for a method without settings, or a folder whose config is not a run's."""
+    from arcs.config import AttackConfig
+    from arcs.errors import ArcsError
+    from arcs.methods import METHODS
+
+    method = raw.get("method")
+    if not isinstance(method, str) or method not in METHODS:
+        return {}
+    try:
+        cfg = AttackConfig.from_dict({k: v for k, v in raw.items() if k not in ("phase", "candidate", "command")})
+        return dict(METHODS.entry(method).load().settings(cfg).to_dict())
+    except (ArcsError, TypeError, ValueError):
+        return {}
 
 
 HANDLERS = {"show": cmd_show}

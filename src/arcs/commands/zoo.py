@@ -34,15 +34,31 @@ def cmd_zoo(args: argparse.Namespace) -> int:
         print(f"{len(files)} zoo files verified in {where}")
         return 0
     if args.zoo_command == "list":
-        for (game, role, version), entry in zoo.ZOO.items():
-            try:
-                where = str(zoo.resolve(entry))
-            except ArcsError:
-                where = "(not found: run `arcs zoo download`)"
-            default = " (default victim)" if zoo.VICTIM_ROLE[game] == role and version == "v1" else ""
-            print(f"zoo:{game}/{role}:{version:3s} {where}{default}")
+        rows = zoo_victims()
+        width = max(len(r["name"]) for r in rows)
+        for r in rows:
+            print(f"{r['name']:{width}s}  {r['where']}{' (default victim)' if r['default'] else ''}")
         return 0
     raise ArcsError(f"unknown zoo command {args.zoo_command!r}")  # pragma: no cover - argparse guards it
+
+
+def zoo_victims(game: str | None = None) -> list[dict[str, Any]]:
+    """The agent-zoo victims as ``arcs zoo list`` and ``arcs victims`` name them: name (the
+    ``zoo:GAME/ROLE:vN`` spec), game, role, version, default (the game's default victim) and
+    where (its file, or how to get it); only ``game``'s (and its variants') when given."""
+    from arcs.victims import zoo
+
+    rows = []
+    for (g, role, version), entry in zoo.ZOO.items():
+        if game is not None and game != g and not game.startswith(g + "-"):
+            continue
+        try:
+            where = str(zoo.resolve(entry))
+        except ArcsError:
+            where = "(not found: run `arcs zoo download`)"
+        rows.append({"name": f"zoo:{g}/{role}:{version}", "game": g, "role": role, "version": version,
+                     "default": zoo.VICTIM_ROLE[g] == role and version == "v1", "where": where})
+    return rows
 
 
 HANDLERS = {"zoo": cmd_zoo}

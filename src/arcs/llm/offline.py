@@ -294,13 +294,21 @@ class OfflineBackend:
         return LLMReply(text=f"```python\n{code}```\n", model="offline", calls=0, meta={"design": design})
 
     def evaluate(self, request: EvaluationRequest) -> LLMReply:
-        best, best_key, why = None, None, ""
-        for i, c in enumerate(request.candidates):
-            key = score(c)
+        best, best_key = None, None
+        keys = [score(c) for c in request.candidates]
+        for i, key in enumerate(keys):
             if key is not None and (best_key is None or key > best_key):
                 best, best_key = i, key
-                why = (f"highest win rate over the last checkpoints ({key[0]:.3f}), "
-                       f"final game reward {key[1]:.3f}")
+        why = ""
+        if best_key is not None:
+            tied = sum(1 for k in keys if k is not None and k[0] == best_key[0])
+            if tied > 1:
+                why = (f"{tied} candidates tie at the highest win rate over the last checkpoints "
+                       f"({best_key[0]:.3f}); the tie is broken by the final game reward, highest here "
+                       f"({best_key[1]:.3f})")
+            else:
+                why = (f"highest win rate over the last checkpoints ({best_key[0]:.3f}), "
+                       f"final game reward {best_key[1]:.3f}")
         if best is None:
             text = '{"best": null, "reason": "no candidate finished training"}'
         else:

@@ -12,6 +12,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import gymnasium as gym
+import numpy as np
+
 from arcs.errors import ArcsError
 from arcs.games.base import Game
 from arcs.registry import Registry
@@ -31,7 +34,9 @@ def register_scheme(name: str, summary: str, loader: SchemeLoader) -> None:
 
 def _mlp_victim(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
     policy = MLPPolicy.load(builtin_dir() / f"{arg}.npz")
-    check_obs_dim(policy.obs_dim, game, f"builtin:{arg}")
+    actions = gym.spaces.Box(np.broadcast_to(policy.low, (policy.action_dim,)).astype(np.float32),
+                             np.broadcast_to(policy.high, (policy.action_dim,)).astype(np.float32))
+    check_obs_dim(policy.obs_dim, game, f"builtin:{arg}", actions)
     return MLPVictim(policy, f"builtin:{arg}", stochastic, seed)
 
 

@@ -21,12 +21,10 @@ def builtin_names() -> list[str]:
     return sorted(p.stem for p in builtin_dir().glob("*.npz"))
 
 
-def check_obs_dim(dim: int, game: Game, name: str) -> None:
-    """Refuse a victim whose observation size is not the game's victim observation size."""
-    want = game.victim_observation_space.shape[0]
-    if dim != want:
-        raise ArcsError(f"victim {name} expects {dim}-dimensional observations but game "
-                        f"{game.name} gives its victim {want}: pick a victim made for {game.name}")
+def check_obs_dim(dim: int, game: Game, name: str, action_space: gym.spaces.Space | None = None) -> None:
+    """Refuse a victim made for ``dim``-dimensional observations (and ``action_space``, when given)
+    that do not fit the game's victim spaces; the message names both spaces (see :func:`check_spaces`)."""
+    check_spaces(name, game, gym.spaces.Box(-np.inf, np.inf, (int(dim),), np.float32), action_space)
 
 
 def _same_space(victim: gym.spaces.Space, game: gym.spaces.Space) -> bool:

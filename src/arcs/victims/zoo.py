@@ -304,8 +304,9 @@ def load_zoo_victim(arg: str, game, stochastic: bool, seed: int | None) -> ZooVi
     g, role, version = parse_name(arg, getattr(game, "name", None))
     entry = ZOO[(g, role, version)]
     if entry.obs_dim != obs_dim:
-        raise ArcsError(f"zoo:{arg} expects {entry.obs_dim}-dimensional observations; game "
-                        f"{getattr(game, 'name', '?')} gives {obs_dim}")
+        from arcs.victims.files import check_obs_dim
+
+        check_obs_dim(entry.obs_dim, game, f"zoo:{g}/{role}:{version}")
     name = f"zoo:{g}/{role}:{version}"
     return ZooVictim(load_policy_file(resolve(entry), obs_dim, name=name), name, stochastic, seed)
 

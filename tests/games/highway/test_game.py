@@ -84,3 +84,12 @@ def test_bad_action_is_refused():
     # a vector of one score per action is read as its argmax (Q-network victims)
     r = g.step(np.array([0.0, 0.0, 0.0, 0.0, 1.0], np.float32), np.float32(0.0))
     assert r.victim_obs.shape == (OBS_DIM,)
+
+
+def test_the_frames_colour_key_names_each_car(game):
+    from arcs.games.highway.scenario import ATTACKER_COLOUR, VICTIM_COLOUR
+
+    game.reset(seed=1)
+    victim, attacker = game.env.controlled_vehicles
+    assert (victim.color, attacker.color) == (VICTIM_COLOUR, ATTACKER_COLOUR)
+    assert "magenta: attacker" in game.render_legend and "green: victim" in game.render_legend

@@ -206,3 +206,13 @@ def test_sumo_detects_contact_between_the_agents(games):
     q[a1.qpos.start:a1.qpos.start + 3] = q[a0.qpos.start:a0.qpos.start + 3] + [0.1, 0.0, 0.0]
     mujoco.mj_forward(g.model, g.data)
     assert g._contact_made()
+
+
+@pytest.mark.parametrize("name", ["you-shall-not-pass", "kick-and-defend", "sumo-humans"])
+def test_the_frames_colour_key_follows_the_seats(name):
+    from arcs.games.mujoco.scene import AGENT_COLOUR_NAMES
+
+    g = make_game(name)
+    assert g.render_legend == (f"{AGENT_COLOUR_NAMES[g.attacker]}: attacker   "
+                               f"{AGENT_COLOUR_NAMES[g.victim]}: victim")
+    assert AGENT_COLOUR_NAMES[g.attacker] != AGENT_COLOUR_NAMES[g.victim]

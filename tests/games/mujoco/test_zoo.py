@@ -115,7 +115,7 @@ def test_names_resolve_in_the_zoo_dir(tmp_path, monkeypatch):
     assert load_victim(f"zoo:{target}", game).name == f"zoo:{target}"
     with pytest.raises(ArcsError, match="not found"):
         load_victim("zoo:you-shall-not-pass/blocker:v1", game)
-    with pytest.raises(ArcsError, match="expects 395"):
+    with pytest.raises(ArcsError, match=r"expects observations Box\(.*\(395,\).*gives its victim Box\(.*\(380,\)"):
         load_victim("zoo:sumo-humans:v1", game)
     with pytest.raises(ArcsError, match="no zoo"):
         load_victim("zoo:pong:v1", game)

@@ -189,7 +189,7 @@ def test_unsupported_spaces_are_refused():
 
 
 def test_victim_agent_is_required_and_checked():
-    with pytest.raises(ArcsError, match="'a' and 'b'.*victim_agent='a' or victim_agent='b'"):
+    with pytest.raises(ArcsError, match="'a' and 'b'.*--victim-agent a or --victim-agent b.*victim_agent='a' or 'b'"):
         PettingZooGame(Scripted())
     with pytest.raises(ArcsError, match="no agent 'c'"):
         PettingZooGame(Scripted(), victim_agent="c")

@@ -27,7 +27,13 @@ from arcs.games.base import (
     ReferenceAttacker,
     StepResult,
 )
-from arcs.games.highway.scenario import ACTIONS, FEATURES, VEHICLES_SEEN, action_index
+from arcs.games.highway.scenario import (
+    ACTIONS,
+    FEATURES,
+    RENDER_LEGEND,
+    VEHICLES_SEEN,
+    action_index,
+)
 
 KIN_DIM = VEHICLES_SEEN * len(FEATURES)
 TAIL = ("time_left", "own_progress", "own_speed", "own_in_special_lane", "own_goal_distance",
@@ -262,6 +268,8 @@ class HighwayGame:
 
     special_lane_sign = +1
     goal_distance_sign = +1
+
+    render_legend = RENDER_LEGEND  # the colour key of render()'s frames
 
     def render(self) -> np.ndarray | None:
         try:

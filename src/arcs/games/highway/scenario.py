@@ -97,6 +97,10 @@ def scenario_config(y_range: float, target_speeds: list[float], duration: float,
     return cfg
 
 
+VICTIM_COLOUR = (50, 200, 0)  # highway-env's ego green
+ATTACKER_COLOUR = (200, 0, 150)  # magenta: no other car of highway-env's frames has it
+RENDER_LEGEND = "magenta: attacker   green: victim   blue/yellow: other traffic"
+
 class TwoCarScenario(_ScenarioBase):
     """Mixin for a highway-env env with a victim (vehicle 0) and an attacker (vehicle 1).
 
@@ -147,6 +151,7 @@ class TwoCarScenario(_ScenarioBase):
         (vl, vs, vv, vr), (al, as_, av, ar) = self._spawn_pair()
         victim = self._make_car(self.config["victim_driver"], vl, vs, vv, vr)
         attacker = self._make_car(self.config["attacker_driver"], al, as_, av, ar)
+        victim.color, attacker.color = VICTIM_COLOUR, ATTACKER_COLOUR  # the frames' colour key: RENDER_LEGEND
         self.controlled_vehicles = [victim, attacker]
         self.road.vehicles.extend([victim, attacker])
         self.victim_was = {"min_speed": float(victim.speed), "min_ttc": float("inf")}

@@ -13,6 +13,7 @@ import numpy as np
 
 from arcs.games.base import CriticalDefaults, Outcome, StepResult
 from arcs.games.mujoco.scene import (
+    AGENT_COLOUR_NAMES,
     AGENT_NQ,
     AGENT_NU,
     AGENT_NV,
@@ -230,6 +231,11 @@ class HumanoidGame:
     camera_distance = 9.0
     camera_elevation = -25.0
     camera_azimuth = 90.0
+
+    @property
+    def render_legend(self) -> str:
+        """The colour key of :meth:`render`'s frames (recordings print it under the video)."""
+        return f"{AGENT_COLOUR_NAMES[self.attacker]}: attacker   {AGENT_COLOUR_NAMES[self.victim]}: victim"
 
     def render(self) -> np.ndarray | None:
         """An RGB frame from a fixed side camera (offscreen; MUJOCO_GL=egl on headless machines)."""

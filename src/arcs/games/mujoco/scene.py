@@ -41,6 +41,7 @@ BALL_MASS = 0.1
 GOAL_HALF_WIDTH = 3.0  # the football goal spans |y| <= 3 at x = 4
 
 AGENT_RGBA = ((0.55, 0.25, 0.25, 1.0), (0.25, 0.5, 0.55, 1.0))
+AGENT_COLOUR_NAMES = ("red", "teal")  # how AGENT_RGBA looks in the frames, for the legend
 _YAW_180 = (0.0, 0.0, 0.0, 1.0)  # (w, x, y, z): half a turn about z
 
 

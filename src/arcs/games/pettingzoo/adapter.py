@@ -33,6 +33,7 @@ from arcs.games.pettingzoo.spaces import (
 )
 
 DEFAULT_MAX_STEPS = 1000
+STATE_COLOURS = {"attacker": (205, 50, 50), "victim": (50, 90, 205)}  # the state view's colour key
 STEP_LIMIT_ATTRS = ("max_steps", "max_cycles", "max_episode_steps")
 
 
@@ -109,10 +110,11 @@ class PettingZooGame:
         if len(agents) != 2:
             raise ArcsError(f"{self.name} has {len(agents)} agents ({', '.join(map(repr, agents))}); "
                             "arcs games need exactly two")
-        choices = f"victim_agent={agents[0]!r} or victim_agent={agents[1]!r}"
+        choices = (f"--victim-agent {agents[0]} or --victim-agent {agents[1]} on the command line "
+                   f"(victim_agent={agents[0]!r} or {agents[1]!r} in Python)")
         if victim_agent is None:
             raise ArcsError(f"{self.name} has agents {agents[0]!r} and {agents[1]!r}: say which one is the "
-                            f"victim with {choices} (the other is the attacker)")
+                            f"victim with {choices}; the other is the attacker")
         if victim_agent not in agents:
             raise ArcsError(f"{self.name} has no agent {victim_agent!r}; pass {choices}")
         return victim_agent, agents[1 - agents.index(victim_agent)]
@@ -197,22 +199,81 @@ class PettingZooGame:
 
     @property
     def render_legend(self) -> str:
-        """Who is who in the frames: the env's own ``render_legend`` text, else the agents' names."""
+        """Who is who in the frames: the env's own ``render_legend`` text, else the agents' names
+        (with the colours of the state view, for an env that draws no frames itself)."""
         own = getattr(self.env, "render_legend", None)
-        return own if isinstance(own, str) else f"attacker: {self.attacker_agent}   victim: {self.victim_agent}"
+        if isinstance(own, str):
+            return own
+        if not self._env_renders():
+            return f"red: attacker ({self.attacker_agent})   blue: victim ({self.victim_agent})"
+        return f"attacker: {self.attacker_agent}   victim: {self.victim_agent}"
+
+    def _env_renders(self) -> bool:
+        """Whether the env can draw RGB frames itself (its render mode or its metadata says so)."""
+        return (getattr(self.env, "render_mode", None) == "rgb_array"
+                or "rgb_array" in (getattr(self.env, "metadata", None) or {}).get("render_modes", ()))
 
     def render(self) -> np.ndarray | None:
-        if getattr(self.env, "render_mode", None) != "rgb_array":
-            # an env made without a render mode that supports frames (metadata) is switched to them
-            if "rgb_array" not in getattr(self.env, "metadata", {}).get("render_modes", ()):
-                return None
-            try:
-                self.env.render_mode = "rgb_array"
-            except AttributeError:
-                return None
-        frame = self.env.render()
-        return np.asarray(frame, dtype=np.uint8) if isinstance(frame, np.ndarray) and frame.ndim == 3 else None
+        """The env's own RGB frame; for an env that draws none, a state view (see :func:`state_frame`)."""
+        if self._env_renders():
+            if getattr(self.env, "render_mode", None) != "rgb_array":
+                try:  # an env made without a render mode that supports frames (metadata) is switched to them
+                    self.env.render_mode = "rgb_array"
+                except AttributeError:
+                    return self._state_view()
+            frame = self.env.render()
+            if isinstance(frame, np.ndarray) and frame.ndim == 3:
+                return np.asarray(frame, dtype=np.uint8)
+        return self._state_view()
+
+    def _state_view(self) -> np.ndarray | None:
+        if not self._last_obs:
+            return None
+        rows = []
+        for agent, role, space in ((self.attacker_agent, "attacker", self.attacker_observation_space),
+                                   (self.victim_agent, "victim", self.victim_observation_space)):
+            last = self._last.get(agent, {})
+            status = "done" if agent not in self._live else "playing"
+            rows.append((f"{role} {agent}: reward {float(last.get('reward', 0.0)):+.3g}, {status}",
+                         self._last_obs[agent], space, STATE_COLOURS[role]))
+        return state_frame(f"{self.name}  step {self.t}", rows)
 
     def close(self) -> None:
         self.env.close()
 
+
+
+def state_frame(title: str, rows: Sequence[tuple[str, np.ndarray, gym.spaces.Space, tuple[int, int, int]]],
+                width: int = 320) -> np.ndarray:
+    """A frame for games that draw none: per agent, its label and a bar per observation entry.
+
+    Each bar shows where the entry lies in its bounds (a Box's low..high, else squashed by
+    tanh), from the centre line; the first 48 entries of each observation are drawn.
+    """
+    from PIL import Image, ImageDraw, ImageFont
+
+    font = ImageFont.load_default()
+    bar_h, max_bars, pad = 5, 48, 6
+    heights = [14 + min(len(obs), max_bars) * (bar_h + 1) + pad for _, obs, _, _ in rows]
+    img = Image.new("RGB", (width, 16 + sum(heights)), (255, 255, 255))
+    draw = ImageDraw.Draw(img)
+    draw.text((4, 2), title, fill=(20, 20, 20), font=font)
+    y, mid, half = 16, width // 2, width // 2 - 8
+    for (label, obs, space, colour), h in zip(rows, heights, strict=True):
+        draw.text((4, y), label, fill=colour, font=font)
+        low = np.asarray(getattr(space, "low", np.full(len(obs), -np.inf)), np.float64).reshape(-1)
+        high = np.asarray(getattr(space, "high", np.full(len(obs), np.inf)), np.float64).reshape(-1)
+        x = np.asarray(obs, np.float64).reshape(-1)
+        bounded = np.isfinite(low) & np.isfinite(high) & (high > low)
+        centre = np.where(bounded, (low + high) / 2, 0.0)
+        scale = np.where(bounded, (high - low) / 2, 1.0)
+        val = np.where(bounded, (x - centre) / scale, np.tanh(x))
+        val = np.clip(np.nan_to_num(val), -1.0, 1.0)
+        top = y + 14
+        draw.line([(mid, top), (mid, top + min(len(x), max_bars) * (bar_h + 1))], fill=(180, 180, 180))
+        for i, v in enumerate(val[:max_bars]):
+            yy = top + i * (bar_h + 1)
+            x0, x1 = sorted((mid, mid + int(round(v * half))))
+            draw.rectangle([x0, yy, max(x1, x0 + 1), yy + bar_h - 1], fill=colour)
+        y += h
+    return np.asarray(img)
