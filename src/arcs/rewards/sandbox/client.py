@@ -12,7 +12,8 @@ the worker compute meanwhile, but on a busy machine every write wakes the worker
 on the trainer's core: measured slower, see docs/security.md.)
 
 Time: every call (``compute``, ``reset``, the loading) must answer within
-``call_timeout_s`` of the trainer starting to wait for it; the trainer waits
+``call_timeout_s`` of the trainer starting to wait for it (victim queries it asks
+meanwhile do not restart that clock); the trainer waits
 at most ``episode_timeout_s`` in all on any env's episode, and never past the
 run's ``--time-limit``.  Past a limit the worker is killed with SIGKILL
 (whatever it is doing, a long C call included) and :class:`RewardCodeError`
@@ -58,6 +59,8 @@ _HEADER = struct.Struct(">I")
 MAX_MESSAGE_BYTES = 1 << 20
 _FAST_TAG = FAST[0]
 _QUERY_DTYPES = frozenset({"<f4", "<f8", "<i4", "<i8"})
+_MAX_QUERIES_PER_PUMP = 64  # victim queries pump() answers before it leaves the rest to collect()
+_ANSWER_BYTES = 16 * 1024  # more than the JSON answer to one call can hold (32 names of 64 characters)
 
 
 class RewardCodeError(ArcsError):
@@ -191,6 +194,8 @@ class RewardWorker:
             pass
 
     def _died(self, what: str) -> RewardCodeError:
+        if what.startswith(("compute call", "reset()")):
+            what = self._running() or what  # the call it was running (its answers before may be unsent)
         _kill(self.proc)
         code = self.proc.returncode
         how = (f"was killed by {signal.Signals(-code).name}" if code is not None and code < 0 and
@@ -231,20 +236,39 @@ class RewardWorker:
     def _flush(self) -> None:
         data, self._out = self._out, bytearray()
         view = memoryview(data)
+        blocked: list[float] = []  # [end, bytes buffered when the write first blocked]
         while view:
             try:
                 view = view[os.write(self.fd, view):]
             except BlockingIOError:
-                self._wait_writable()
+                self._wait_writable(blocked)
             except (BrokenPipeError, ConnectionResetError):
                 raise self._died("a call") from None
 
-    def _wait_writable(self) -> None:
+    def _wait_writable(self, blocked: list[float]) -> None:
+        """Wait until the worker reads, taking in what it sends meanwhile (it may be writing too).
+
+        A worker that reads nothing but keeps sending bytes cannot hold the trainer here: the write
+        may last at most the limits of every call queued before it (each call has that long), never
+        past the run's deadline, and the worker may send meanwhile no more than those calls' answers.
+        """
+        lim = self.limits
+        if not blocked:
+            total = lim.call_timeout_s * (len(self._outstanding) + 1)
+            if lim.deadline is not None:
+                total = min(total, max(lim.deadline - time.time(), 0.0))
+            blocked += [time.monotonic() + total, float(len(self._buf) - self._pos)]
+        left = min(blocked[0] - time.monotonic(), lim.call_timeout_s)
         poller = select.poll()
         poller.register(self.fd, select.POLLOUT | select.POLLIN)
-        if not poller.poll(1000 * self.limits.call_timeout_s):
-            raise self._timeout("a call", self.limits.call_timeout_s, "the worker stopped reading")
+        if left <= 0 or not poller.poll(max(1, int(1000 * left) + 1)):
+            kind = "run" if lim.deadline is not None and time.time() >= lim.deadline else "the worker stopped reading"
+            raise self._timeout("a call", lim.call_timeout_s, kind)
         self._drain()
+        if len(self._buf) - self._pos - blocked[1] > _ANSWER_BYTES * (len(self._outstanding) + 1) + MAX_MESSAGE_BYTES:
+            self.close()
+            raise RewardCodeError(f"{self.label}: the reward worker sent more than the answers to its calls "
+                                  "while it read none of them (protocol error); it was killed")
 
     def _drain(self) -> bool:
         """Read what has arrived (no waiting); False when the worker closed its end."""
@@ -280,8 +304,10 @@ class RewardWorker:
         self._pos = pos + 4 + n
         return pos + 4, pos + 4 + n
 
-    def _frame(self, timeout: float, what: str, kind: str = "per call") -> tuple[int, int]:
-        """The bounds of the worker's next answer (see :meth:`_next`), waiting at most ``timeout`` seconds."""
+    def _frame(self, timeout: float, what: str, kind: str = "per call",
+               shown: float | None = None) -> tuple[int, int]:
+        """The bounds of the worker's next answer (see :meth:`_next`), waiting at most ``timeout`` seconds
+        (``shown``: the limit the error names, when the wait is what is left of it)."""
         end = time.monotonic() + timeout
         poller = None
         while True:
@@ -290,7 +316,7 @@ class RewardWorker:
                 return frame
             left = end - time.monotonic()
             if left <= 0:
-                raise self._timeout(what, timeout, kind)
+                raise self._timeout(what, timeout if shown is None else shown, kind)
             if poller is None:
                 poller = select.poll()
                 poller.register(self.fd, select.POLLIN)
@@ -332,50 +358,67 @@ class RewardWorker:
         if len(self._out) < min_bytes:
             return
         self._flush()
+        queries = 0
         while self._outstanding:
             frame = self._next("an answer")
             if frame is None:
                 return
-            self._take(*frame)
+            if not self._take(*frame):
+                queries += 1
+                if queries >= _MAX_QUERIES_PER_PUMP:  # the rest waits for collect(), under the call's limit
+                    return
 
     def collect(self) -> list[tuple[int, float, dict[str, float]]]:
         """Wait for every queued call; ``(instance, reward, components)`` of the computes, in order
         (those :meth:`pump` took in first)."""
         self._flush()
+        head: tuple[str, int, int] | None = None  # the call whose deadline is ``end``
+        end, limit, what, why = 0.0, 0.0, "", ""
         while self._outstanding:
-            kind, i, n = self._outstanding[0]
+            top = self._outstanding[0]
             frame = self._next("an answer")
             if frame is None:
+                if top is not head:
+                    head, (limit, what, why) = top, self._limit(*top)
+                    end = time.monotonic() + limit
                 t0 = time.monotonic()
                 try:
-                    frame = self._frame(*self._limit(kind, i, n))
+                    frame = self._frame(end - t0, what, why, limit)
                 finally:
-                    if kind != "load":
-                        self._episode_wait[i] += time.monotonic() - t0
-            self._take(*frame)
+                    if top[0] != "load":
+                        self._episode_wait[top[1]] += time.monotonic() - t0
+            if not self._take(*frame):
+                # a victim query: the call it came from is still running, and its time limit (from
+                # the first wait or query on it) holds however many queries it sends
+                if top is not head:
+                    head, (limit, what, why) = top, self._limit(*top)
+                    end = time.monotonic() + limit
+                elif time.monotonic() > end:
+                    raise self._timeout(what, limit, why)
         out, self._results = self._results, []
         return out
 
-    def _take(self, start: int, end: int) -> None:
-        """Handle the answer frame ``_buf[start:end]`` to the oldest outstanding call(s)."""
+    def _take(self, start: int, end: int) -> bool:
+        """Handle the answer frame ``_buf[start:end]`` to the oldest outstanding call(s); False when it
+        was a victim query (no call answered)."""
         out = self._results
         if self._buf[start] == _FAST_TAG:
             self._fast(start + 1, end, out)
-            return
+            return True
         kind, i, n = self._outstanding[0]
         msg = self._json(start, end, "an answer")
         if type(msg) is dict and "query" in msg:
             self._answer(msg)
-            return
+            return False
         self._outstanding.popleft()
         if kind == "compute" and type(msg) is list:
             try:
                 r, comps = check_encoded(msg, self._keys[i])
             except RewardOutputError as exc:
-                raise RewardCodeError(f"{self.label}: {_what(kind, i, n)} returned a bad value: {exc}") from None
+                raise self._bad_value(_what(kind, i, n), exc) from None
             self._keys[i] = tuple(comps)
             out.append((i, r, comps))
-            return
+            return True
         if type(msg) is dict and "error" in msg:
             raise self._error(msg, kind, _what(kind, i, n))
         if type(msg) is not dict or kind == "compute":
@@ -384,6 +427,12 @@ class RewardWorker:
                                   f"{_what(kind, i, n)}; it was killed")
         if kind == "reset":
             self._episode_wait[i] = 0.0  # a new episode: its waits count from here
+        return True
+
+    def _bad_value(self, what: str, exc: Exception) -> RewardCodeError:
+        """The candidate's failure for a bad result: one printable line (the reason quotes what the
+        worker sent, which a worker taken over by the code may have filled with escape codes)."""
+        return RewardCodeError(_clean(f"{self.label}: {what} returned a bad value: {exc}", 1000))
 
     def _fast(self, start: int, end: int, out: list[tuple[int, float, dict[str, float]]]) -> None:
         """The results in the :data:`.wire.FAST` frame ``_buf[start:end]``, checked against the calls they answer."""
@@ -402,7 +451,7 @@ class RewardWorker:
                 try:
                     check_output((r, comps), keys)
                 except RewardOutputError as exc:
-                    raise RewardCodeError(f"{self.label}: {_what(kind, i, n)} returned a bad value: {exc}") from None
+                    raise self._bad_value(_what(kind, i, n), exc) from None
             self._outstanding.popleft()
             out.append((i, r, comps))
             k += 3 + len(keys)

@@ -30,7 +30,10 @@ Rules (a source that breaks any one is refused with the rule and line):
   else reading only the names in :data:`arcs.rewards.sandbox.namespace.ALLOWED_ATTRIBUTES`
   (curated numpy/math functions, a few ndarray/dict/list/str methods and the reward-context fields);
 - ``self`` is only ever the first parameter of a method of the class: it may not be rebound
-  (assignment, loop or comprehension target, ``as``, walrus) nor be any other parameter;
+  (assignment, loop or comprehension target, ``as``, walrus, ``match`` capture, nested ``def``,
+  type parameter) nor be any other parameter; and a method is only ever called bound to the
+  instance: the class name is not used inside the code (``RewardCalculator.get(obj)`` would bind
+  ``self`` to ``obj``), nor the methods in the class body outside the methods (``x = get(obj)``);
 - no string constant starting with ``__`` (``d["__import__"]``), and no subscript with a
   string holding ``__``;
 - no ``global``/``nonlocal``, ``with``, ``async``, ``yield``/``await``, ``try``/``finally``
@@ -192,10 +195,18 @@ def _check_module_body(tree: ast.Module) -> list[str]:
 
 
 def _check_self(tree: ast.Module) -> None:
-    """``self`` is bound only as the first parameter of the class's methods."""
+    """``self`` is bound only as the first parameter of the class's methods, and those methods are
+    only ever called bound to an instance (so ``self`` is always the instance)."""
     cls = next(s for s in tree.body if isinstance(s, ast.ClassDef))
     methods = {id(s) for s in cls.body if isinstance(s, ast.FunctionDef)}
+    _check_class_level(cls)
     for node in ast.walk(tree):
+        if isinstance(node, ast.Name) and node.id == CLASS_NAME:
+            raise _fail(node, f"the class name {CLASS_NAME} may not be used inside the code (call its methods "
+                              "through self: self.method(...))")
+        for name in _bound_names(node):
+            if name == "self":
+                raise _fail(node, "'self' may not be rebound")
         if isinstance(node, (ast.FunctionDef, ast.Lambda)):
             args = node.args
             params = [*args.posonlyargs, *args.args, *args.kwonlyargs, args.vararg, args.kwarg]
@@ -208,6 +219,42 @@ def _check_self(tree: ast.Module) -> None:
             raise _fail(node, "'self' may not be rebound")
         elif isinstance(node, ast.alias) and (node.asname or node.name) == "self":
             raise _fail(node, "'self' may not be rebound")
+
+
+def _bound_names(node: ast.AST) -> list[str]:
+    """Names a ``match`` pattern, a nested ``def`` or a type parameter binds (other bindings are
+    ``ast.Name`` stores, handled with the other names)."""
+    if isinstance(node, (ast.MatchAs, ast.MatchStar)):
+        return [node.name] if node.name else []
+    if isinstance(node, ast.MatchMapping):
+        return [node.rest] if node.rest else []
+    if isinstance(node, ast.FunctionDef):
+        return [node.name, *(getattr(t, "name", "") for t in getattr(node, "type_params", ()))]
+    if isinstance(node, ast.ClassDef):
+        return [getattr(t, "name", "") for t in getattr(node, "type_params", ())]
+    return []
+
+
+def _check_class_level(cls: ast.ClassDef) -> None:
+    """The class body (outside its methods' bodies: assignments, default values, annotations) may not
+    use the methods: ``x = helper(obj)`` there would run a method with ``self`` bound to ``obj``."""
+    methods = {s.name for s in cls.body if isinstance(s, ast.FunctionDef)}
+    todo: list[ast.AST] = []
+    for stmt in cls.body:
+        if isinstance(stmt, ast.FunctionDef):
+            a = stmt.args
+            todo += [*a.defaults, *(d for d in a.kw_defaults if d is not None), *stmt.decorator_list]
+            todo += [x.annotation for x in (*a.posonlyargs, *a.args, *a.kwonlyargs, a.vararg, a.kwarg)
+                     if x is not None and x.annotation is not None]
+            if stmt.returns is not None:
+                todo.append(stmt.returns)
+        else:
+            todo.append(stmt)
+    for root in todo:
+        for node in ast.walk(root):
+            if isinstance(node, ast.Name) and node.id in methods:
+                raise _fail(node, f"the method {node.id!r} may not be used in the class body outside the "
+                                  "methods (call it as self.method(...) inside a method)")
 
 
 def _check_from_import(stmt: ast.ImportFrom) -> str:
@@ -284,3 +331,6 @@ def _check_node(node: ast.AST, self_attrs: set[str]) -> None:
             raise _fail(node, f"keyword {node.arg!r}")
     elif isinstance(node, ast.NamedExpr):
         _check_name(node, node.target.id, "name")
+    elif isinstance(node, (ast.MatchAs, ast.MatchStar, ast.MatchMapping)):
+        for name in _bound_names(node):
+            _check_name(node, name, "name")

@@ -98,7 +98,8 @@ def _encode_value(x: Any) -> Any:
     if t is int:
         return x if -(10 ** 300) < x < 10 ** 300 else {"huge_int": True}
     if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return _encode_value(x.item())
+        v = x.item()  # a Python number, except for types wider than one (np.longdouble: itself)
+        return _encode_value(v if type(v) in (float, int, bool) else float(x))
     if isinstance(x, np.ndarray) and x.size == 1 and x.dtype.kind in "biuf":
         return _encode_value(x.reshape(()).item())
     return {"type": t.__name__[:40]}
