@@ -57,3 +57,44 @@ def test_fast_closest_lane_equals_stock(name):
                 break
     assert type(net).__name__ == "FastRoadNetwork"
     assert type(make_game(name, fast_road=False).env.road.network) is RoadNetwork
+
+
+@pytest.mark.parametrize("name", GAMES)
+def test_fast_road_answers_what_highway_envs_road_answers(name):
+    from highway_env.road.road import Road
+
+    g = make_game(name)
+    rng = np.random.default_rng(2)
+    asked = 0
+    for ep in range(2):
+        g.reset(seed=ep)
+        road = g.env.road
+        assert type(road).__name__ == "FastRoad"
+        while True:
+            for v in road.vehicles:
+                lanes = [v.lane_index, *road.network.side_lanes(v.lane_index)] if v.lane_index else [None]
+                for lane in lanes:
+                    assert road.neighbour_vehicles(v, lane) == Road.neighbour_vehicles(road, v, lane)
+                    asked += 1
+            if g.step(rng.integers(5), rng.integers(5)).done:
+                break
+    assert asked > 100
+
+
+@pytest.mark.parametrize("name", GAMES)
+def test_fast_and_stock_roads_give_the_same_episodes(name):
+    fast, stock = make_game(name), make_game(name, fast_road=False)
+    for ep in range(2):
+        rng = np.random.default_rng(ep)
+        a, b = fast.reset(seed=ep), stock.reset(seed=ep)
+        np.testing.assert_array_equal(a[0], b[0])
+        crashes = 0
+        while True:
+            acts = rng.integers(5, size=2)
+            ra, rb = fast.step(*acts), stock.step(*acts)
+            np.testing.assert_array_equal(ra.victim_obs, rb.victim_obs)
+            np.testing.assert_array_equal(ra.attacker_obs, rb.attacker_obs)
+            assert (ra.done, ra.outcome) == (rb.done, rb.outcome)
+            crashes += sum(v.crashed for v in fast.env.road.vehicles)
+            if ra.done:
+                break
