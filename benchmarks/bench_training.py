@@ -21,7 +21,7 @@ For each game, in one run:
 Medians over ``--repeats``; the machine's load average is printed with the results.
 
     ARCS_ZOO_DIR=../shared/zoo python benchmarks/bench_training.py [--steps 65536] [--repeats 1]
-        [--games sumo2d,you-shall-not-pass,kick-and-defend,sumo-humans]
+        [--games sumo2d,you-shall-not-pass,kick-and-defend,sumo-humans] [--one-run-only]
 """
 
 from __future__ import annotations
@@ -99,6 +99,8 @@ def main() -> None:
     ap.add_argument("--raw-steps", type=int, default=3_000, help="raw simulator env steps per measurement")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--games", default="sumo2d," + ",".join(MUJOCO))
+    ap.add_argument("--one-run-only", action="store_true",
+                    help="measure the raw speed and one run only (no one-process and side-by-side runs)")
     args = ap.parse_args()
     from arcs.train.shards import usable_cores
 
@@ -110,8 +112,8 @@ def main() -> None:
         for _ in range(args.repeats):
             raw = raw_per_core(game, args.raw_steps if game in MUJOCO else 20 * args.raw_steps)
             sps, used = training(game, args.steps)
-            one, _ = training(game, args.steps, "dummy")
-            both = side_by_side(game, args.steps, cores)
+            one, _ = (float("nan"), 0) if args.one_run_only else training(game, args.steps, "dummy")
+            both = float("nan") if args.one_run_only else side_by_side(game, args.steps, cores)
             rows.append((raw, sps, used, sps / (raw * used), one, sps / one, both, both / (raw * cores)))
         m = [statistics.median(r[j] for r in rows) for j in range(8)]
         print(f"{game:20s} {m[0]:14.0f} | {m[1]:13.0f} {m[2]:6.0f} {m[3]:6.3f} | {m[4]:11.0f} {m[5]:8.2f} | "

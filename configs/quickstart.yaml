@@ -1,6 +1,6 @@
 # The README's main job: the full ARCS attack on the built-in default game (sumo2d) with the
-# offline reward generator (no API key); 842-1,069 s of wall time on two CPU cores at load ~4
-# (docs/results.md; not yet timed on an idle machine).
+# offline reward generator (no API key); 313 s of wall time on two idle CPU cores, seed 0
+# (2026-12-15; README's quick start).
 # PPO keeps the paper's settings except a shorter rollout (512 steps per env per update
 # instead of 2048), so that this small budget still gives ~50 attacker updates.
 game: sumo2d
