@@ -80,7 +80,7 @@ class FastRoad(Road):
     @classmethod
     def adopt(cls, road: Road) -> FastRoad:
         road.__class__ = cls
-        return road
+        return road  # type: ignore[return-value]
 
     def neighbour_vehicles(self, vehicle: Any, lane_index: Any = None) -> tuple[Any, Any]:
         lane_index = lane_index or vehicle.lane_index
