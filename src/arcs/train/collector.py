@@ -156,7 +156,7 @@ class PolicySnapshot:
         return action, logp, self.value(obs_n)
 
     def env_action(self, action: np.ndarray) -> np.ndarray:
-        """The action the env receives (Box actions clipped to the space's bounds, as SB3 does)."""
+        """The action(s) the env receives (Box actions clipped to the space's bounds, as SB3 does)."""
         if self.kind == "gaussian":
             return np.clip(action, self.low, self.high).astype(np.float32)
         return action
@@ -205,12 +205,9 @@ def collect(venv: VecEnv, snap: PolicySnapshot, obs0: np.ndarray, rngs: list[np.
     obs[0] = obs0
     for t in range(n_steps):
         obs_n = snap.normalise(obs[t])
-        env_actions = []
         for i in range(n):
-            a, logp[t, i], values[t, i] = snap.act(obs_n[i], rngs[i])
-            actions[t, i] = a
-            env_actions.append(snap.env_action(a))
-        venv.step_async(np.stack(env_actions))
+            actions[t, i], logp[t, i], values[t, i] = snap.act(obs_n[i], rngs[i])
+        venv.step_async(snap.env_action(actions[t]))
         obs[t + 1], rewards[t], dones[t], step_infos = venv.step_wait()
         for i in map(int, np.flatnonzero(dones[t])):
             info = step_infos[i]
@@ -271,7 +268,7 @@ class SnapshotPPO(PPO):
             vecnorm.obs_rms.update(r.obs[1:].reshape(-1, *r.obs.shape[2:]))
         obs_n = snap.normalise(r.obs)
         discrete = snap.kind == "categorical"
-        all_clipped = r.actions if discrete else np.clip(r.actions, snap.low, snap.high).astype(np.float32)
+        all_clipped = snap.env_action(r.actions)
         all_values = torch.as_tensor(r.values, dtype=torch.float32).unsqueeze(-1)
         all_log_probs = torch.as_tensor(r.log_probs, dtype=torch.float32)
         bootstrap = (self.gamma * r.terminal_values).astype(np.float32)
