@@ -100,8 +100,7 @@ def run_attacker(run: Path, phase: str | None = None) -> tuple[dict[str, Any], P
 
     if phase is not None and phase not in PHASES:
         raise ArcsError(f"unknown phase {phase!r}; phases: {', '.join(PHASES)}")
-    if not (run / "config.json").is_file() and (run / "candidate.json").is_file() and (run / "train").is_dir():
-        run = run / "train"  # a search candidate: its training folder
+    run = training_folder(run)
     if not (run / "config.json").is_file() and (run / "search.json").is_file():
         raise ArcsError(f"{run} is a reward search (its candidates are in {run}/round_R/candidate_C): give "
                         "the run folder above it, or a candidate's folder")
@@ -134,6 +133,13 @@ def run_attacker(run: Path, phase: str | None = None) -> tuple[dict[str, Any], P
         run = run / "cs"  # a CS run's final attacker is the fine-tuned one
     model, norm = _final_or_latest(run)
     return raw, model, norm
+
+
+def training_folder(run: Path) -> Path:
+    """``run``, or for a reward-search candidate's folder its training run (``train/``)."""
+    if not (run / "config.json").is_file() and (run / "candidate.json").is_file() and (run / "train").is_dir():
+        return run / "train"
+    return run
 
 
 def _candidate_config(run: Path, raw: dict[str, Any]) -> dict[str, Any]:

@@ -19,12 +19,10 @@ def cmd_show(args: argparse.Namespace) -> int:
     """Print the run's state, its config as YAML and each evaluated attacker's success interval."""
     import yaml
 
+    from arcs.commands.evaluate import training_folder
     from arcs.runs.folder import RunFolder
 
-    run = args.run
-    if not (run / "config.json").is_file() and (run / "candidate.json").is_file() and (run / "train").is_dir():
-        run = run / "train"  # a reward-search candidate: its training run
-    folder = RunFolder.open(run)
+    folder = RunFolder.open(training_folder(args.run))
     print(f"# {folder.path}: {folder.status().get('state', '?')}")
     print(yaml.safe_dump(folder.config(), sort_keys=False, default_flow_style=None).rstrip())
     settings = resolved_method_settings(folder.config())
