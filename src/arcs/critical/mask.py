@@ -310,6 +310,9 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, duals: DualState, ppo: P
             venv.obs_rms = old.obs_rms
         model = old.model
         model.set_env(venv)
+        # a re-fit logs where its caller says (or not at all), never into the folder the mask was first
+        # trained in: that folder's phase is finished, and a copied run folder would write into the original
+        model.tensorboard_log = tensorboard
         mean_n0 = previous.final_mean_n(1)
         if not np.isfinite(mean_n0):
             mean_n0 = 0.5 * (duals.c1 + duals.c2)
