@@ -78,8 +78,11 @@ class CSRun:
         return np.clip(np.zeros(box.shape, dtype=np.float32), box.low, box.high)
 
     def attacker(self, files: AttackerFiles) -> SingleAttacker:
-        """A saved attacker as a fast single-observation callable."""
-        return resolve_attacker(files.model, self.game, norm=files.norm).single
+        """A saved attacker as a fast single-observation callable, acting as the evaluation has it act
+        (greedy, or sampled with ``eval_deterministic: false``), so that the mask is trained and
+        validated against the attacker that is scored."""
+        return resolve_attacker(files.model, self.game, deterministic=self.cfg.eval_deterministic,
+                                seed=self.cfg.eval_seed, norm=files.norm).single
 
     def phase(self, name: str) -> tuple[RunFolder, bool]:
         """The sub-folder of a phase and whether it is already complete."""
@@ -212,7 +215,8 @@ def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[s
 
         def refit(model: Any):
             vecnorm = model.get_env()
-            att = attacker_function(model, vecnorm, game.attacker_action_space)
+            att = attacker_function(model, vecnorm, game.attacker_action_space, cfg.eval_deterministic,
+                                    cfg.eval_seed)
             res = train_mask(run.spec, att, state["result"].duals, cfg.ppo, s.mask(), seed=cfg.seed + 2,
                              previous=state["result"],
                              log=lambda row: ft.append_jsonl("mask_refits.jsonl",
