@@ -110,5 +110,18 @@ def test_rft_on_hand_computed_inputs():
     c = fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid,
                         "counterfactual")
     assert c.r_ft[0, 0] == pytest.approx(0.5) and c.r_ft[1, 0] == 0.0
+    # potential: gamma * Phi(O_o^{t+1}) * (1 - done) - Phi(O_o^t), paid on every step
+    now = np.array([[0.2], [0.5]])  # P(pi_M = 0 | O_o^t): step 1's is step 0's next
+    done = np.array([[False], [True]])
+    p = fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid,
+                        "potential", mask_prob_now=now, done=done, gamma=0.9)
+    assert p.r_ft[0, 0] == pytest.approx(0.9 * 0.5 - 0.2) and p.r_ft[1, 0] == pytest.approx(-0.5)
+    assert p.paid.all() and not p.valid[1, 0]
+    # it telescopes: an episode's undiscounted-by-gamma=1 sum is -Phi(first state)
+    one = fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid,
+                          "potential", mask_prob_now=now, done=done, gamma=1.0)
+    assert one.r_ft.sum() == pytest.approx(-0.2)
+    with pytest.raises(ValueError, match="mask_prob_now"):
+        fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid, "potential")
     with pytest.raises(ValueError):
         fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid, "other")

@@ -3,8 +3,8 @@
 Each rollout, in order:
 1. R_ft is computed for every step with the models as they were before this
    rollout (so the deviations are out of sample), with a^t = pi_A(O_a^t) the
-   current attacker's deterministic action: the paper's form or the
-   counterfactual option, see :mod:`arcs.finetune.reward`.  dO, dA, dO with a
+   current attacker's deterministic action: the paper's form, or the
+   counterfactual or potential option, see :mod:`arcs.finetune.reward`.  dO, dA, dO with a
    neutral attacker action and the action's modelled effect are logged
    (TensorBoard ``finetune/*`` and the phase's ``metrics.jsonl``).
 2. R_ft is standardised with a running mean and standard deviation of R_ft
@@ -14,7 +14,8 @@ Each rollout, in order:
    rewards, and returns and advantages are recomputed, so PPO's update uses
    R_total = R + lambda * R_ft.  Centring matters: dO is typically much larger
    than dA, and an uncentred R_ft is a per-step penalty that would reward ending
-   episodes early whatever their outcome.  Rescaling to R's own per-step scale
+   episodes early whatever their outcome (the potential form, a potential
+   difference already, is scaled but not centred).  Rescaling to R's own per-step scale
    keeps lambda meaningful as "a fraction of the task reward" for sparse and
    dense rewards alike (a unit-variance R_ft would swamp a sparse outcome reward).
 3. P~ and pi~_O are fitted on the rollout (L2 losses).
@@ -35,7 +36,7 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 from arcs.finetune.models import AuxiliaryModels, action_features
-from arcs.finetune.reward import diagnostics, fine_tune_terms
+from arcs.finetune.reward import CENTRED_FORMS, diagnostics, fine_tune_terms
 
 if TYPE_CHECKING:
     from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
@@ -115,10 +116,11 @@ class CriticalStateCallback(BaseCallback):
         row: dict[str, float] = {"timesteps": int(self.num_timesteps)}
         if self.shape and self.models.delta_scale is not None and self.prob_perturb is not None:
             r_ft, parts = self._fine_tune_reward(vo, va, vn, done, buf.observations[:steps])
-            self.scale.update(r_ft[parts["valid"]])
+            self.scale.update(r_ft[parts["paid"]])
             self.reward_scale.update(buf.rewards[:steps])
-            z = np.clip((r_ft - self.scale.mean) / (self.scale.std + 1e-8), -self.clip, self.clip)
-            shaped = z * parts["valid"] * self.reward_scale.std
+            centre = self.scale.mean if self.form in CENTRED_FORMS else 0.0
+            z = np.clip((r_ft - centre) / (self.scale.std + 1e-8), -self.clip, self.clip)
+            shaped = z * parts["paid"] * self.reward_scale.std
             buf.rewards[:steps] += self.lam * shaped.astype(np.float32)
             buf.compute_returns_and_advantage(last_values=self.locals["values"], dones=self.locals["dones"])
             row.update(parts["diagnostics"])
@@ -170,10 +172,14 @@ class CriticalStateCallback(BaseCallback):
         target = action_features(self.models.victim_space, flat(next_act))
         assert self.prob_perturb is not None  # the caller checks it
         mask_prob = np.asarray(self.prob_perturb(flat(vn))).reshape(steps, n_envs)
+        mask_prob_now = np.asarray(self.prob_perturb(flat(vo))).reshape(steps, n_envs) \
+            if self.form == "potential" else None
         shape = (steps, n_envs, -1)
         terms = fine_tune_terms(pred_next.reshape(shape), pred_next0.reshape(shape), vn, pred_act.reshape(shape),
-                                pred_act0.reshape(shape), target.reshape(shape), mask_prob, valid, self.form)
-        return terms.r_ft, {"valid": valid, "diagnostics": diagnostics(terms), "mask_prob": float(mask_prob.mean())}
+                                pred_act0.reshape(shape), target.reshape(shape), mask_prob, valid, self.form,
+                                mask_prob_now=mask_prob_now, done=done, gamma=float(cast("OnPolicyAlgorithm", self.model).gamma))
+        return terms.r_ft, {"paid": terms.paid, "diagnostics": diagnostics(terms),
+                            "mask_prob": float(mask_prob.mean())}
 
     def _neutral(self, mean_action: np.ndarray) -> np.ndarray:
         if self.neutral_action is not None:

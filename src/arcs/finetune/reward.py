@@ -20,8 +20,24 @@ action, so model error common to both cancels and what is left is the
 
 i.e. the paper's intent (a small change to what the victim sees that moves
 its action a lot, at critical states) without the model-error term.
+``rft="potential"`` (an option, ours rather than the paper's): both forms above
+pay for a small effect on what the victim sees, but in a contact game such as
+sumo the attacker wins *by* moving the victim, so they pull it away from what
+wins.  This form uses the mask as a map of where the victim is fragile
+instead: with Phi(O_o) = P(pi_M = 0 | O_o), the mask's probability that a
+random victim action here would hurt the victim,
+
+    R_ft = gamma * Phi(O_o^{t+1}) * (1 - done^t) - Phi(O_o^t)
+
+a potential-based shaping term (Ng et al. 1999): it pays the attacker for
+bringing the victim into its critical states, and because it telescopes along
+an episode it cannot change which attacker policy is optimal on R, only how
+fast PPO finds it.  It is not centred (a per-step constant would change the
+incentive to end episodes), only scaled.
+
 ``(1 - pi_M)`` is taken as its expectation under the stochastic mask,
-P(pi_M = 0 | O_o^{t+1}).  Steps without a next victim action get 0.
+P(pi_M = 0 | O_o^{t+1}).  In the paper's and the counterfactual forms steps
+without a next victim action get 0.
 """
 
 from __future__ import annotations
@@ -30,7 +46,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-RFT_FORMS = ("paper", "counterfactual")
+RFT_FORMS = ("paper", "counterfactual", "potential")
+CENTRED_FORMS = ("paper", "counterfactual")  # R_ft is standardised around its running mean
 
 
 @dataclass
@@ -43,7 +60,8 @@ class FineTuneTerms:
     delta_obs_neutral: np.ndarray  # dO with the neutral action
     action_effect_obs: np.ndarray  # || P~(pi_A) - P~(a_0) ||
     action_effect_act: np.ndarray  # || pi~_O(P~(pi_A)) - pi~_O(P~(a_0)) ||
-    valid: np.ndarray
+    valid: np.ndarray  # steps with an A_o^{t+1} (the diagnostics' steps)
+    paid: np.ndarray  # steps that get R_ft (valid, or every step for the potential form)
 
 
 def _norm(x: np.ndarray) -> np.ndarray:
@@ -52,24 +70,34 @@ def _norm(x: np.ndarray) -> np.ndarray:
 
 def fine_tune_terms(pred_next: np.ndarray, pred_next_neutral: np.ndarray, next_obs: np.ndarray,
                     pred_act: np.ndarray, pred_act_neutral: np.ndarray, next_act: np.ndarray,
-                    mask_prob: np.ndarray, valid: np.ndarray, form: str = "paper") -> FineTuneTerms:
+                    mask_prob: np.ndarray, valid: np.ndarray, form: str = "paper",
+                    mask_prob_now: np.ndarray | None = None, done: np.ndarray | None = None,
+                    gamma: float = 0.99) -> FineTuneTerms:
     """R_ft for every step from the models' predictions (trailing axis: features).
 
     ``pred_next`` / ``pred_act``: P~ and pi~_O(P~) with the policy's action;
     ``*_neutral``: the same with the neutral action; ``next_obs`` / ``next_act``:
     the real O_o^{t+1} and A_o^{t+1} (as features); ``mask_prob``:
-    P(pi_M = 0 | O_o^{t+1}); ``valid``: steps that have an A_o^{t+1}.
+    P(pi_M = 0 | O_o^{t+1}); ``valid``: steps that have an A_o^{t+1}.  The
+    potential form also needs ``mask_prob_now`` (P(pi_M = 0 | O_o^t)), ``done``
+    (episode ends at step t) and the attacker's ``gamma``; every step is valid for it.
     """
     if form not in RFT_FORMS:
         raise ValueError(f"unknown R_ft form {form!r}; forms: {', '.join(RFT_FORMS)}")
     d_obs, d_act = _norm(pred_next - next_obs), _norm(pred_act - next_act)
     d_obs0 = _norm(pred_next_neutral - next_obs)
     eff_obs, eff_act = _norm(pred_next - pred_next_neutral), _norm(pred_act - pred_act_neutral)
+    if form == "potential":
+        if mask_prob_now is None or done is None:
+            raise ValueError("the potential form needs mask_prob_now and done")
+        r = gamma * mask_prob * ~done.astype(bool) - mask_prob_now
+        return FineTuneTerms(r, d_obs, d_act, d_obs0, eff_obs, eff_act, valid.astype(bool),
+                             np.ones(r.shape, dtype=bool))
     if form == "paper":
         r = (-d_obs + d_act) * mask_prob
     else:
         r = (-eff_obs + eff_act) * mask_prob
-    return FineTuneTerms(r * valid, d_obs, d_act, d_obs0, eff_obs, eff_act, valid.astype(bool))
+    return FineTuneTerms(r * valid, d_obs, d_act, d_obs0, eff_obs, eff_act, valid.astype(bool), valid.astype(bool))
 
 
 def diagnostics(t: FineTuneTerms) -> dict[str, float]:
@@ -84,4 +112,4 @@ def diagnostics(t: FineTuneTerms) -> dict[str, float]:
             "action_effect_obs": float(t.action_effect_obs[v].mean()),
             "action_effect_act": float(t.action_effect_act[v].mean()),
             "frac_delta_act_above_delta_obs": float((t.delta_act[v] > t.delta_obs[v]).mean()),
-            "r_ft_mean": float(t.r_ft[v].mean())}
+            "r_ft_mean": float(t.r_ft[t.paid].mean())}

@@ -27,7 +27,7 @@ class CSSettings(MethodSettings):
     finetune_steps: int | None = None  # attacker steps after pre-training (default steps // 2)
     lam: float = 0.3  # lambda: weight of R_ft
     refit_every: int | None = None  # K (default: 10, or less so that the mask is re-fitted at least twice)
-    rft: str = "paper"  # paper | counterfactual (see arcs.finetune.reward)
+    rft: str = "paper"  # paper | counterfactual | potential (see arcs.finetune.reward)
     c1: int | None = None
     c2: int | None = None
     d1: float = 5.0
