@@ -1,0 +1,78 @@
+"""Re-run the fine-tuning phase of finished CS runs with other settings, on the same pre-trained attacker.
+
+A paired control for critical-state fine-tuning: each run folder is copied to ``OUT/NAME/seedS``
+without its ``cs/`` phase (and, with ``--new-mask``, its ``mask/`` phase), the settings are
+changed in the copy's ``config.json``, and the copy is resumed, so the search, the pre-trained
+attacker and the plain continuation stay exactly those of the original run.  Every attacker is
+then scored on the same episodes, sampling its actions (``arcs eval --stochastic``), and one
+JSON line per run is appended to ``OUT/results.jsonl``.
+
+    python scripts/rerun_cs_phase.py --name lam0 --set lam=0.0 --out experiments/cs-variants \\
+        experiments/quickstart-seeds-greedy/sumo2d/arcs/seed{0,1,2,3,4}
+
+``--set KEY=JSON`` changes a method setting (``extra``); ``--set run.KEY=JSON`` a run setting
+such as ``run.eval_deterministic=false``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from arcs.runs.folder import read_json, write_json
+
+
+def _copy(src: Path, dst: Path, new_mask: bool, changes: list[str]) -> None:
+    if dst.exists():
+        shutil.rmtree(dst)
+    drop = {"cs", "eval.json", "report.md"} | ({"mask"} if new_mask else set())
+    shutil.copytree(src, dst, ignore=lambda d, names: [n for n in names if Path(d) == src and
+                                                       (n in drop or n.endswith(".png"))])
+    cfg = read_json(dst / "config.json")
+    for item in changes:
+        key, _, value = item.partition("=")
+        if key.startswith("run."):
+            cfg[key[4:]] = json.loads(value)
+        else:
+            cfg.setdefault("extra", {})[key] = json.loads(value)
+    write_json(dst / "config.json", cfg)
+    status = read_json(dst / "status.json")
+    status["state"] = "running"  # resumable again
+    write_json(dst / "status.json", status)
+
+
+def _score(run: Path, phase: str) -> float:
+    out = run / f"stochastic_{phase}.json"
+    subprocess.run([sys.executable, "-m", "arcs", "eval", "--run", str(run), "--phase", phase, "--stochastic",
+                    "--references", "", "--json", str(out)], check=True, capture_output=True)
+    return float(read_json(out)["results"]["attacker"]["success_rate"]["value"])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path, help="finished CS run folders (seedS)")
+    ap.add_argument("--name", required=True, help="the variant's name (its folder under --out)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=JSON")
+    ap.add_argument("--new-mask", action="store_true", help="also re-train the first mask")
+    ap.add_argument("--out", type=Path, default=Path("experiments/cs-variants"))
+    args = ap.parse_args()
+    for src in args.runs:
+        dst = args.out / args.name / src.name
+        _copy(src, dst, args.new_mask, args.set)
+        with open(dst.with_suffix(".log"), "w") as log:
+            subprocess.run([sys.executable, "-m", "arcs", "attack", "--out", str(dst), "--resume"], check=True,
+                           stdout=log, stderr=subprocess.STDOUT)
+        row = {"variant": args.name, "settings": args.set, "new_mask": args.new_mask, "run": str(src),
+               "plain": _score(dst, "plain"), "cs": _score(dst, "cs")}
+        row["cs_minus_plain"] = row["cs"] - row["plain"]
+        with open(args.out / "results.jsonl", "a") as f:
+            f.write(json.dumps(row) + "\n")
+        print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
