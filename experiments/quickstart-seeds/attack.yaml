@@ -7,7 +7,7 @@ steps: 200000
 victim_stochastic: false
 eval_episodes: 200
 eval_seed: 10000
-eval_deterministic: true
+eval_deterministic: false
 eval_workers: 0
 checkpoint_every: 50000
 ppo:
@@ -36,4 +36,5 @@ extra:
   search_steps: 40000
   workers: 2
   finetune_steps: 100000
+  rft: potential
   validation_episodes: 200
