@@ -139,3 +139,80 @@ def _cs_tiny_config(tmp_path):
                     "  mask_refit_updates: 1\n  mask_n_steps: 64\n  warm_start_epochs: 1\n"
                     "  validation_episodes: 2\n  validation_doses: false\n")
     return path
+
+
+def test_sigterm_is_handled_like_ctrl_c(monkeypatch, capsys):
+    import os
+    import signal
+    import time
+
+    import arcs.commands as commands
+
+    def handler(args):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the signal arrives first
+        return 0
+
+    before = signal.getsignal(signal.SIGTERM)
+    monkeypatch.setitem(commands.HANDLERS, "games", handler)
+    assert main(["games"]) == 143
+    assert "arcs: terminated" in capsys.readouterr().err
+    assert signal.getsignal(signal.SIGTERM) == before  # restored for whoever called main
+
+
+_SLEEPER = '''
+import os, sys, time
+from pathlib import Path
+
+from arcs.commands import HANDLERS, main
+from arcs.runs.executors import LocalExecutor
+
+OUT = Path(sys.argv[1])
+
+
+class Sleeper:
+    key, label = "sleeper", "sleeper"
+
+    @property
+    def result_path(self):
+        return OUT / "result.json"
+
+    def __call__(self, under_ray=False):
+        (OUT / "child.pid").write_text(str(os.getpid()))
+        time.sleep(120)
+        return {}
+
+    def failed(self, error, wall_s=0.0):
+        return {"error": error}
+
+    def resources(self):
+        return {"num_cpus": 1}
+
+
+if __name__ == "__main__":
+    HANDLERS["games"] = lambda args: LocalExecutor(1).run([Sleeper()], timeout_s=600) and 0
+    sys.exit(main(["games"]))
+'''
+
+
+def test_sigterm_stops_the_job_processes_a_command_started(tmp_path):
+    """Killing `arcs attack` with SIGTERM must not leave its reward candidates (job processes) running."""
+    import os
+    import signal
+    import time
+
+    script = tmp_path / "sleeper.py"
+    script.write_text(_SLEEPER)
+    proc = subprocess.Popen([sys.executable, str(script), str(tmp_path)], stderr=subprocess.PIPE, text=True)
+    pid_file = tmp_path / "child.pid"
+    deadline = time.time() + 60
+    while not pid_file.is_file() and time.time() < deadline:
+        time.sleep(0.1)
+    assert pid_file.is_file(), proc.stderr.read() if proc.poll() is not None else "the job never started"
+    time.sleep(0.3)
+    child = int(pid_file.read_text())
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 143
+    assert "arcs: terminated" in proc.stderr.read()
+    with pytest.raises(ProcessLookupError):
+        os.kill(child, 0)  # killed and reaped by the executor

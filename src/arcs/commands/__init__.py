@@ -10,9 +10,12 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import signal  # noqa: E402
 import sys  # noqa: E402
+import threading  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
 
 from arcs.commands import (  # noqa: E402
     attack,
@@ -48,19 +51,44 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+class _Termination:
+    """SIGTERM handled as Ctrl-C: the run is marked interrupted and the job processes it started (reward
+    candidates, grid cells, shards) are stopped by the same code, instead of the process dying at once
+    and leaving them to run on and write into its folder."""
+
+    def __init__(self) -> None:
+        self.received = False
+        self.previous: Any = None
+
+    def __enter__(self) -> _Termination:
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGTERM, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.received = True
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc: object) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGTERM, self.previous)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run ``arcs ARGV``; return the exit status (2 on an arcs error, 130 when interrupted)."""
+    """Run ``arcs ARGV``; return the exit status (2 on an arcs error, 130 when interrupted, 143 when
+    terminated by SIGTERM)."""
     args = build_parser().parse_args(argv)
     if args.zoo_dir is not None:
         os.environ["ARCS_ZOO_DIR"] = str(args.zoo_dir.expanduser().resolve())
-    try:
-        return HANDLERS[args.command](args)
-    except ArcsError as exc:
-        print(f"arcs: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        out = getattr(args, "out", None)
-        resumable = {"attack": "arcs attack --resume --out", "search": "arcs search --resume --out"}
-        hint = f" (resume with: {resumable[args.command]} {out})" if out and args.command in resumable else ""
-        print(f"arcs: interrupted{hint}", file=sys.stderr)
-        return 130
+    with _Termination() as term:
+        try:
+            return HANDLERS[args.command](args)
+        except ArcsError as exc:
+            print(f"arcs: error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            out = getattr(args, "out", None)
+            resumable = {"attack": "arcs attack --resume --out", "search": "arcs search --resume --out"}
+            hint = f" (resume with: {resumable[args.command]} {out})" if out and args.command in resumable else ""
+            print(f"arcs: {'terminated' if term.received else 'interrupted'}{hint}", file=sys.stderr)
+            return 143 if term.received else 130
