@@ -10,8 +10,9 @@ JSON line per run is appended to ``OUT/results.jsonl``.
     python scripts/rerun_cs_phase.py --name lam0 --set lam=0.0 --out experiments/cs-variants \\
         experiments/quickstart-seeds-greedy/sumo2d/arcs/seed{0,1,2,3,4}
 
-``--set KEY=JSON`` changes a method setting (``extra``); ``--set run.KEY=JSON`` a run setting
-such as ``run.eval_deterministic=false``.
+``--set KEY=VALUE`` takes what ``arcs attack --set`` takes, checked against the typed settings
+the same way: a method setting (``lam=0.0``, ``rft=potential``), a run setting
+(``eval_deterministic=false``) or ``ppo.NAME``.
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from arcs.runs.folder import read_json, write_json
+from arcs.config import AttackConfig
+from arcs.methods.overrides import apply_overrides
+from arcs.runs.folder import RunFolder, read_json, write_json
 
 
 def _copy(src: Path, dst: Path, new_mask: bool, changes: list[str]) -> None:
@@ -32,17 +35,11 @@ def _copy(src: Path, dst: Path, new_mask: bool, changes: list[str]) -> None:
     drop = {"cs", "eval.json", "report.md"} | ({"mask"} if new_mask else set())
     shutil.copytree(src, dst, ignore=lambda d, names: [n for n in names if Path(d) == src and
                                                        (n in drop or n.endswith(".png"))])
-    cfg = read_json(dst / "config.json")
-    for item in changes:
-        key, _, value = item.partition("=")
-        if key.startswith("run."):
-            cfg[key[4:]] = json.loads(value)
-        else:
-            cfg.setdefault("extra", {})[key] = json.loads(value)
-    write_json(dst / "config.json", cfg)
-    status = read_json(dst / "status.json")
-    status["state"] = "running"  # resumable again
-    write_json(dst / "status.json", status)
+    folder = RunFolder.open(dst)
+    cfg = AttackConfig.from_dict(folder.config())
+    apply_overrides(cfg, changes)
+    write_json(dst / "config.json", cfg.to_dict())
+    folder.set_status("running")  # resumable again
 
 
 def _score(run: Path, phase: str) -> float:
@@ -56,7 +53,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path, help="finished CS run folders (seedS)")
     ap.add_argument("--name", required=True, help="the variant's name (its folder under --out)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=JSON")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--new-mask", action="store_true", help="also re-train the first mask")
     ap.add_argument("--out", type=Path, default=Path("experiments/cs-variants"))
     args = ap.parse_args()

@@ -84,6 +84,11 @@ class CSRun:
         return resolve_attacker(files.model, self.game, deterministic=self.cfg.eval_deterministic,
                                 seed=self.cfg.eval_seed, norm=files.norm).single
 
+    def live_attacker(self, model: Any) -> SingleAttacker:
+        """The attacker being fine-tuned (a live model and its normaliser), acting as :meth:`attacker`'s do."""
+        return attacker_function(model, model.get_env(), self.game.attacker_action_space,
+                                 self.cfg.eval_deterministic, self.cfg.eval_seed)
+
     def phase(self, name: str) -> tuple[RunFolder, bool]:
         """The sub-folder of a phase and whether it is already complete."""
         path = self.folder.path / name
@@ -199,7 +204,7 @@ def continue_plain(run: CSRun, pre: Pretrained) -> AttackerFiles:
 def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[str], None] = print) -> FineTuned:
     """``cs/``: continue the pre-trained attacker on R + lambda * R_ft, re-fitting pi_M every K updates
     and once more against the final attacker, so the mask validated at the end is the final attacker's."""
-    cfg, s, game = run.cfg, run.settings, run.game
+    cfg, s = run.cfg, run.settings
     ft, done = run.phase("cs")
     schedule = s.schedule(cfg.ppo)
     if not done:
@@ -214,10 +219,7 @@ def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[s
                  if (ft.path / "refits.json").is_file() else 0}
 
         def refit(model: Any):
-            vecnorm = model.get_env()
-            att = attacker_function(model, vecnorm, game.attacker_action_space, cfg.eval_deterministic,
-                                    cfg.eval_seed)
-            res = train_mask(run.spec, att, state["result"].duals, cfg.ppo, s.mask(), seed=cfg.seed + 2,
+            res = train_mask(run.spec, run.live_attacker(model), state["result"].duals, cfg.ppo, s.mask(), seed=cfg.seed + 2,
                              previous=state["result"],
                              log=lambda row: ft.append_jsonl("mask_refits.jsonl",
                                                              {**row, "refit": state["refits"] + 1}))
