@@ -33,6 +33,16 @@ def test_wilson_interval_known_values():
     assert wilson(200, 200).high == 1.0
 
 
+def test_wilson_interval_contains_its_estimate_at_every_count():
+    # at 0 of 10 the formula gave a low bound of 2.8e-17 above the estimate 0.0, and the
+    # dose-response plot of a short run failed on the negative error bar
+    for n in range(1, 60):
+        for k in range(n + 1):
+            iv = wilson(k, n)
+            assert 0.0 <= iv.low <= iv.value <= iv.high <= 1.0
+        assert wilson(0, n).low == 0.0 and wilson(n, n).high == 1.0
+
+
 def test_mean_interval_across_seeds():
     iv = mean_interval([0.2, 0.4, 0.6])
     assert iv.value == pytest.approx(0.4)

@@ -84,8 +84,17 @@ def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path, tiny_ppo):
     assert summary["warm_start"]["epochs"] >= 1 and summary["finetune_diagnostics"]["delta_obs"] > 0
     report = (folder.path / "report.md").read_text()
     assert "Dose-response" in report and "re-fits run: 4" in report
+    assert summary["eval_deterministic"] is True and "the deterministic policy (its mean action)" in report
     again, summary2 = run_attack(cfg, tmp_path / "run", resume=True)
     assert summary2 == summary  # a finished run is not redone
+    # stopped after eval.json was written but before the report: the resume draws the report
+    for name in ("report.md", "learning_curves.png", "mask_training.png", "dose_response.png"):
+        (folder.path / name).unlink()
+    folder.set_status("failed", error="stopped while writing the report")
+    _, summary3 = run_attack(cfg, tmp_path / "run", resume=True)
+    assert summary3 == summary
+    for name in ("report.md", "learning_curves.png", "mask_training.png", "dose_response.png"):
+        assert (folder.path / name).is_file(), name
 
 
 def test_rft_on_hand_computed_inputs():

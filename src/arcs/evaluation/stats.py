@@ -33,7 +33,12 @@ class Interval:
 
 
 def wilson(successes: int, n: int, confidence: float = 0.95) -> Interval:
-    """Wilson score interval of a binomial proportion."""
+    """Wilson score interval of a binomial proportion.
+
+    Always contains the point estimate: the bounds are clamped to ``[0, p]`` and ``[p, 1]``,
+    since at ``successes`` = 0 or ``n`` the formula's ``centre -/+ half`` lands a rounding error
+    off 0 or 1 (2.8e-17 at 0 of 10), which a plot's error bar reads as a negative length.
+    """
     if n <= 0:
         return Interval(float("nan"), 0.0, 1.0)
     z = NormalDist().inv_cdf(0.5 + confidence / 2)
@@ -41,7 +46,7 @@ def wilson(successes: int, n: int, confidence: float = 0.95) -> Interval:
     denom = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return Interval(p, max(0.0, centre - half), min(1.0, centre + half))
+    return Interval(p, min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half)))
 
 
 def t_quantile_975(df: int) -> float:

@@ -51,7 +51,8 @@ def evaluate_with_references(cfg: AttackConfig, model_path: Path | None, norm_pa
         if name not in supported:
             raise ArcsError(f"game {cfg.game} has no reference attacker {name!r}; it has: {', '.join(supported)}")
     out: dict[str, Any] = {"episodes": cfg.eval_episodes, "eval_seed": cfg.eval_seed,
-                           "victim": cfg.victim or spec.make_game().default_victim}
+                           "victim": cfg.victim or spec.make_game().default_victim,
+                           "eval_deterministic": cfg.eval_deterministic}
     results: dict[str, EvalResult] = {}
     workers = cfg.eval_workers or None
     if model_path is not None or policy is not None:

@@ -38,9 +38,11 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
                      f"{r['attacker_crashes']} |")
     lines += ["", f"CS minus plain (same total steps): {summary['cs_minus_plain']:+.3f}", "",
               "![learning curves](learning_curves.png)", ""]
+    scored = ("the deterministic policy (its mean action)" if summary.get("eval_deterministic", True)
+              else "the policy sampling its actions, as in training,")
     lines += ["The curves are the *training* success rate of each rollout: the stochastic policy on its training "
               "episodes (with R_ft added during CS fine-tuning only to the reward, not to this rate). The table is "
-              "the deterministic policy on the evaluation seeds, so the two can differ; the table is the result.",
+              f"{scored} on the evaluation seeds, so the two can differ; the table is the result.",
               ""]
     lines += ["## Critical states", "", "### The mask against the pre-trained attacker", "",
               *mask_lines(summary["mask"]), "", "![mask training](mask_training.png)", "",

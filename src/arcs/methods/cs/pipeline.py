@@ -73,6 +73,7 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
     results[f"{label}CS ({total} steps)"] = evals["cs"]["results"]["attacker"]
     summary: dict[str, Any] = {
         "method": cfg.method, "reward": run.reward, "victim": evals["pre"]["victim"], "episodes": cfg.eval_episodes,
+        "eval_deterministic": cfg.eval_deterministic,
         "pretrain_steps": cfg.steps, "finetune_steps": s.finetune_steps, "results": results,
         "cs_minus_plain": results[f"{label}CS ({total} steps)"]["success_rate"]["value"]
         - results[f"{label} ({total} steps)"]["success_rate"]["value"],
@@ -101,9 +102,10 @@ def run_cs_pipeline(cfg: AttackConfig, folder: RunFolder, resume: bool, reward: 
     initial = train_initial_mask(run, pre)
     plain = continue_plain(run, pre)
     ft = finetune(run, pre, initial)
-    if (folder.path / "eval.json").is_file():
-        return folder.read("eval.json")
-    summary = evaluate(run, pre, initial, plain, ft)
-    folder.write("eval.json", summary)
+    if (folder.path / "eval.json").is_file():  # evaluated before a stop: the report is redrawn from it
+        summary = folder.read("eval.json")
+    else:
+        summary = evaluate(run, pre, initial, plain, ft)
+        folder.write("eval.json", summary)
     write_report(folder, summary, label)
     return summary
