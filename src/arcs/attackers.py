@@ -4,8 +4,9 @@ A spec is one of:
 
 - ``zero`` / ``random``: the reference attackers;
 - ``scripted:NAME``: a hand-written player of the game (``arcs games GAME`` lists them);
-- a run folder: its final attacker (``cs/`` for the CS methods and ``arcs``), or the
-  attacker of one phase with ``phase`` (``pre``, ``plain``, ``cs``);
+- a run folder any method writes (:func:`arcs.runs.attacker_files.run_attacker`): its final
+  attacker (``cs/`` for the CS methods and ``arcs``), the attacker of one phase with ``phase``
+  (``pre``, ``plain``, ``cs``), a reward-search candidate's, or an unfinished run's latest checkpoint;
 - a path to an attacker ``.zip`` (its ``vecnormalize.pkl`` beside it).
 """
 
@@ -21,12 +22,12 @@ import numpy as np
 
 from arcs.errors import ArcsError
 from arcs.games.builtin.scripted import SCRIPTED
+from arcs.runs.attacker_files import run_attacker
 from arcs.victims.base import sample_uniform
 
 SingleAttacker = Callable[[np.ndarray], np.ndarray]  # one observation -> one action
 BatchAttacker = Callable[[np.ndarray], np.ndarray]  # observations (n, d) -> actions (n, ...)
 
-PHASES = ("pre", "plain", "cs")
 
 
 @dataclass
@@ -42,22 +43,6 @@ class Attacker:
 
 def scripted_names(game: str) -> list[str]:
     return sorted(SCRIPTED.get(game, {}))
-
-
-def run_attacker_files(run: Path, phase: str | None = None) -> tuple[Path, Path]:
-    """(attacker.zip, vecnormalize.pkl) of a run folder: its final attacker, or a phase's."""
-    if phase is not None:
-        if phase not in PHASES:
-            raise ArcsError(f"unknown phase {phase!r}; phases: {', '.join(PHASES)}")
-        candidates = [run / phase]
-    else:
-        candidates = [run / "cs", run]  # a CS run's final attacker is the fine-tuned one
-    for folder in candidates:
-        if (folder / "attacker.zip").is_file():
-            return folder / "attacker.zip", folder / "vecnormalize.pkl"
-    what = f"phase {phase!r} of " if phase else ""
-    raise ArcsError(f"{what}{run} has no attacker.zip yet (unfinished run? resume it with "
-                    f"arcs attack --resume --out {run})")
 
 
 def _batched(single: SingleAttacker) -> BatchAttacker:
@@ -107,7 +92,7 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
         return Attacker(text, lambda obs: np.asarray(fn(obs), dtype=np.float32), _batched(fn))
     path = Path(text)
     if path.is_dir():
-        model, run_norm = run_attacker_files(path, phase)
+        _, model, run_norm = run_attacker(path, phase)
         return _trained(model, norm or run_norm, space, deterministic, seed)
     if path.suffix == ".zip" and path.is_file():
         return _trained(path, norm or path.with_name("vecnormalize.pkl"), space, deterministic, seed)

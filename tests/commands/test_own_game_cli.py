@@ -398,6 +398,14 @@ def test_an_unfinished_run_evaluates_its_latest_checkpoint(tmp_path, monkeypatch
     capsys.readouterr()
     assert main(["eval", "--run", str(run), "--episodes", "2", "--references", ""]) == 0
     assert "latest checkpoint (512 steps)" in capsys.readouterr().err
+    # the commands that take a run folder as an attacker (critical, record, transfer) resolve it the same way
+    from arcs.attackers import resolve_attacker
+    from arcs.config import AttackConfig
+    from arcs.methods.training import env_spec
+
+    game = env_spec(AttackConfig.from_dict(json.loads((run / "config.json").read_text())), "game").make_game()
+    att = resolve_attacker(run, game)
+    assert att.model_path is not None and att.model_path.parent == run / "checkpoints"
     shutil.rmtree(run / "checkpoints")
     assert main(["eval", "--run", str(run), "--episodes", "2"]) == 2
     assert "no attacker yet" in capsys.readouterr().err

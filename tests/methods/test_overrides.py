@@ -36,7 +36,15 @@ def test_overrides_are_typed_and_land_where_they_belong():
 ])
 def test_a_bad_override_is_an_error_that_helps(item, message):
     with pytest.raises(ArcsError, match=message):
-        apply_overrides(AttackConfig(), [item])
+        apply_overrides(AttackConfig(method="arcs"), [item])
+
+
+def test_a_setting_of_another_method_is_refused_wherever_overrides_are_applied():
+    with pytest.raises(ArcsError, match="method baseline1 has no setting lam"):
+        apply_overrides(AttackConfig(method="baseline1"), ["lam=0.5"])
+    cfg = AttackConfig(method="baseline1")
+    apply_overrides(cfg, ["method=arcs", "lam=0.5"])  # the method the items pick
+    assert cfg.method == "arcs" and cfg.extra == {"lam": 0.5}
 
 
 def test_the_cli_saves_the_overridden_config_and_show_prints_it(tmp_path, capsys):

@@ -89,7 +89,6 @@ def cmd_attack(args: argparse.Namespace) -> int:
             raise ArcsError("--set changes a new run's settings; a resumed run keeps its own (see arcs show DIR)")
         from arcs.methods.overrides import apply_overrides
 
-        check_method_keys(args.set, cfg.method)
         apply_overrides(cfg, args.set)
     from arcs.rewards.sandbox import (
         UNSAFE_NOTE,
@@ -119,54 +118,6 @@ def cmd_attack(args: argparse.Namespace) -> int:
         print(f"report: {report}")
     print(f"this is one seed ({folder.config().get('seed')}) of a spread: add --seeds 0,1,2,3,4 (and --out DIR) to see it")
     return 0
-
-
-def check_method_keys(items: list[str], method: str) -> None:
-    """Refuse ``--set`` keys of method settings that ``method`` does not have (the method a
-    ``--set method=NAME`` among them picks, if any), naming its own settings and the close matches.
-
-    ``ppo.*`` and run settings are left to :func:`arcs.methods.overrides.apply_overrides`.
-    """
-    import dataclasses
-    import difflib
-
-    from arcs.config import AttackConfig, PPOConfig
-    from arcs.methods import METHODS
-    from arcs.methods.overrides import SECTIONS, method_fields
-
-    for item in items:
-        key, _, value = item.partition("=")
-        if key.strip() == "method":
-            method = value.strip()
-    if method not in METHODS:
-        return  # the method check names the unknown method
-    own = sorted(METHODS.entry(method).load().setting_names())
-    everyone = method_fields()
-    ppo = [f.name for f in dataclasses.fields(PPOConfig)]
-    run = [f.name for f in dataclasses.fields(AttackConfig) if f.name not in ("ppo", "extra")]
-    settings = f"its settings: {', '.join(own)}" if own else "it has no method settings"
-    for item in items:
-        key = item.partition("=")[0].strip()
-        head, dot, name = key.partition(".")
-        if dot and head == "ppo" or not dot and key in run:
-            continue
-        if not dot or head not in SECTIONS:
-            name = key  # a bare name, or an unknown section (matched whole below)
-        if name in own:
-            continue
-        if name in everyone:
-            users = [e.name for e in METHODS if name in e.load().setting_names()]
-            who = ", ".join(users[:-1]) + (" and " if len(users) > 1 else "") + users[-1]
-            raise ArcsError(f"--set {key}: method {method} has no setting {name} (a setting of {who}); "
-                            f"{settings}")
-        prefix = f"{head}." if dot and head in SECTIONS else ""
-        pool = [prefix + n for n in own] + [f"ppo.{n}" for n in ppo] + run
-        close = difflib.get_close_matches(key, pool, n=3, cutoff=0.5)
-        if not close and prefix:  # a short name (c3): the settings of its own length that share its start
-            close = [prefix + n for n in own if len(n) == len(name) and n[0] == name[0]][:3]
-        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
-        raise ArcsError(f"--set {key}: no such setting{hint}; method {method}: {settings}; PPO: ppo.NAME "
-                        f"({', '.join(ppo)}); the run's: {', '.join(run)}")
 
 
 def _attack_seeds(args: argparse.Namespace, cfg: Any) -> int:

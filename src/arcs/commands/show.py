@@ -19,7 +19,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     """Print the run's state, its config as YAML and each evaluated attacker's success interval."""
     import yaml
 
-    from arcs.commands.evaluate import training_folder
+    from arcs.runs.attacker_files import training_folder
     from arcs.runs.folder import RunFolder
 
     folder = RunFolder.open(training_folder(args.run))

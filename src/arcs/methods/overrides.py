@@ -94,7 +94,12 @@ def _unknown(key: str, known: list[str]) -> ArcsError:
 
 
 def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]]:
-    """Apply ``KEY=VALUE`` items to ``cfg`` in order; the ``(key, value)`` pairs applied."""
+    """Apply ``KEY=VALUE`` items to ``cfg`` in order; the ``(key, value)`` pairs applied.
+
+    A method setting must be one of the run's method (``cfg.method``, or the method a
+    ``method=NAME`` among the items picks); another method's setting is refused, naming it.
+    """
+    _check_method_keys(items, cfg.method)
     ppo_fields, run_fields = _fields(PPOConfig), _fields(AttackConfig)
     run_fields = {k: v for k, v in run_fields.items() if k not in ("ppo", "extra")}
     meth = method_fields()
@@ -128,3 +133,46 @@ def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]
             raise _unknown(key, known)
         applied.append((key, value))
     return applied
+
+
+def _check_method_keys(items: list[str], method: str) -> None:
+    """Refuse ``--set`` keys of method settings that ``method`` does not have (the method a
+    ``--set method=NAME`` among them picks, if any), naming its own settings and the close matches.
+
+    ``ppo.*`` and run settings are checked by :func:`apply_overrides` itself.
+    """
+    from arcs.methods import METHODS
+
+    for item in items:
+        key, _, value = item.partition("=")
+        if key.strip() == "method":
+            method = value.strip()
+    if method not in METHODS:
+        return  # the method check names the unknown method
+    own = sorted(METHODS.entry(method).load().setting_names())
+    everyone = method_fields()
+    ppo = [f.name for f in dataclasses.fields(PPOConfig)]
+    run = [f.name for f in dataclasses.fields(AttackConfig) if f.name not in ("ppo", "extra")]
+    settings = f"its settings: {', '.join(own)}" if own else "it has no method settings"
+    for item in items:
+        key = item.partition("=")[0].strip()
+        head, dot, name = key.partition(".")
+        if dot and head == "ppo" or not dot and key in run:
+            continue
+        if not dot or head not in SECTIONS:
+            name = key  # a bare name, or an unknown section (matched whole below)
+        if name in own:
+            continue
+        if name in everyone:
+            users = [e.name for e in METHODS if name in e.load().setting_names()]
+            who = ", ".join(users[:-1]) + (" and " if len(users) > 1 else "") + users[-1]
+            raise ArcsError(f"--set {key}: method {method} has no setting {name} (a setting of {who}); "
+                            f"{settings}")
+        prefix = f"{head}." if dot and head in SECTIONS else ""
+        pool = [prefix + n for n in own] + [f"ppo.{n}" for n in ppo] + run
+        close = difflib.get_close_matches(key, pool, n=3, cutoff=0.5)
+        if not close and prefix:  # a short name (c3): the settings of its own length that share its start
+            close = [prefix + n for n in own if len(n) == len(name) and n[0] == name[0]][:3]
+        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+        raise ArcsError(f"--set {key}: no such setting{hint}; method {method}: {settings}; PPO: ppo.NAME "
+                        f"({', '.join(ppo)}); the run's: {', '.join(run)}")

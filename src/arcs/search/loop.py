@@ -194,14 +194,10 @@ class RewardSearch:
                 break
             error = verdict["error"]
         if error is not None:
-            code_kept = code
-            code = None
+            code = None  # the refused code stays in each attempt's calls/<id>/code.py
             self.log(f"  {label}: refused ({error})")
-        else:
-            code_kept = code
         self.folder.write(cdir / "candidate.json", {"key": key, "label": label, "accepted": error is None,
-                                                    "code": code, "error": error, "calls": calls,
-                                                    "last_code": code_kept})
+                                                    "code": code, "error": error, "calls": calls})
         if code is not None:
             self.folder.write(cdir / "reward.py", code)
         return _Candidate(rnd, k, key, label, code, error)

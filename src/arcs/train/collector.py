@@ -41,28 +41,12 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-_ACTIVATIONS = {torch.nn.Tanh: "tanh", torch.nn.ReLU: "relu", torch.nn.Identity: "identity"}
+from arcs.victims.mlp import torch_linear_layers
+
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 
 
 Layer = tuple[np.ndarray, np.ndarray, str]  # (W^T, b, activation name)
-
-
-def _layers(seq: torch.nn.Module) -> list[Layer] | None:
-    """``[(W^T, b, activation)]`` of a ``Sequential`` of ``Linear`` layers each followed by a supported
-    activation (or none), or None when it holds anything else."""
-    mods = list(seq.children()) if isinstance(seq, torch.nn.Sequential) else [seq]
-    out: list[Layer] = []
-    for m in mods:
-        if isinstance(m, torch.nn.Linear) and m.bias is not None:
-            out.append((m.weight.detach().double().numpy().T.copy(), m.bias.detach().double().numpy().copy(),
-                        ""))
-        elif type(m) in _ACTIVATIONS and out and not out[-1][2]:
-            w, b, _ = out[-1]
-            out[-1] = (w, b, _ACTIVATIONS[type(m)])
-        else:
-            return None
-    return [(w, b, act or "identity") for w, b, act in out]
 
 
 def _forward(layers: list[Layer], x: np.ndarray) -> np.ndarray:
@@ -100,8 +84,8 @@ class PolicySnapshot:
         if not isinstance(policy.features_extractor, FlattenExtractor):
             return None
         ext = policy.mlp_extractor
-        pi, vf = _layers(ext.policy_net), _layers(ext.value_net)
-        head, value = _layers(policy.action_net), _layers(policy.value_net)
+        pi, vf = torch_linear_layers(ext.policy_net, np.float64), torch_linear_layers(ext.value_net, np.float64)
+        head, value = torch_linear_layers(policy.action_net, np.float64), torch_linear_layers(policy.value_net, np.float64)
         if pi is None or vf is None or head is None or value is None:
             return None
         space = policy.action_space

@@ -111,16 +111,38 @@ class MLPVictim:
         return self.policy.action(obs)
 
 
-def sb3_actor_weights(policy: Any) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
-    """The (W, b) layers of a stable-baselines3 MLP actor, its action head last, and its activation."""
+def torch_linear_layers(module: Any, dtype: Any = None) -> list[tuple[np.ndarray, np.ndarray, str]] | None:
+    """``[(W^T, b, activation)]`` of a torch ``Linear``, or of a ``Sequential`` of ``Linear`` layers each
+    followed by ``Tanh``, ``ReLU``, ``Identity`` or nothing (``'identity'``); None when it holds anything else.
+
+    With ``dtype`` the arrays are C-ordered copies of that type; without, views of the float32 parameters.
+    """
     import torch
 
-    layers = [m for m in policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
-    acts = {type(m).__name__ for m in policy.mlp_extractor.policy_net if not isinstance(m, torch.nn.Linear)}
-    weights = [(m.weight.detach().cpu().numpy().T, m.bias.detach().cpu().numpy()) for m in layers]
-    head = policy.action_net
-    weights.append((head.weight.detach().cpu().numpy().T, head.bias.detach().cpu().numpy()))
-    return weights, "relu" if acts == {"ReLU"} else "tanh"
+    names = {torch.nn.Tanh: "tanh", torch.nn.ReLU: "relu", torch.nn.Identity: "identity"}
+    mods = list(module.children()) if isinstance(module, torch.nn.Sequential) else [module]
+    out: list[tuple[np.ndarray, np.ndarray, str]] = []
+    for m in mods:
+        if isinstance(m, torch.nn.Linear) and m.bias is not None:
+            w, b = m.weight.detach().cpu().numpy().T, m.bias.detach().cpu().numpy()
+            if dtype is not None:
+                w, b = np.array(w, dtype=dtype, order="C"), np.array(b, dtype=dtype)
+            out.append((w, b, ""))
+        elif type(m) in names and out and not out[-1][2]:
+            out[-1] = (out[-1][0], out[-1][1], names[type(m)])
+        else:
+            return None
+    return [(w, b, act or "identity") for w, b, act in out]
+
+
+def sb3_actor_weights(policy: Any) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
+    """The (W, b) layers of a stable-baselines3 MLP actor, its action head last, and its activation."""
+    hidden, head = torch_linear_layers(policy.mlp_extractor.policy_net), torch_linear_layers(policy.action_net)
+    if hidden is None or head is None:
+        raise ArcsError("the policy's actor is not Linear layers with Tanh or ReLU activations: it cannot be "
+                        "exported as an MLP")
+    acts = {act for _, _, act in hidden}
+    return [(w, b) for w, b, _ in hidden + head], "relu" if acts == {"relu"} else "tanh"
 
 
 def export_sb3_policy(model: Any, vecnorm: Any | None, meta: dict[str, Any]) -> MLPPolicy:

@@ -96,9 +96,13 @@ class GeneratedRewards:
         self.source, self.label, self.call_timeout_s, self.log_dir = source, label, call_timeout_s, log_dir
         self.defer = defer  # a vector env takes each rollout's rewards at its end (see .vec)
         self.unsafe = in_process_allowed()
+        self.limits = Limits(call_timeout_s=call_timeout_s)
+
+    def _worker_limits(self) -> Limits:
+        """The limits of a worker starting now: the run's ``--time-limit`` deadline in force now."""
         from arcs.runs.budget import deadline
 
-        self.limits = Limits(call_timeout_s=call_timeout_s, deadline=deadline())
+        return replace(self.limits, deadline=deadline())
 
     @property
     def batched(self) -> bool:
@@ -113,16 +117,16 @@ class GeneratedRewards:
             from arcs.rewards.sandbox.loader import instantiate
 
             return GuardedReward(instantiate(self.source), self.label, self.call_timeout_s, self.limits.episode_timeout_s)
-        return WorkerReward(self.source, self.label, self.limits, self._log(f"reward_worker_{os.getpid()}.log"))
+        return WorkerReward(self.source, self.label, self._worker_limits(),
+                            self._log(f"reward_worker_{os.getpid()}.log"))
 
     def vec_env(self, build: Callable[[list[Any]], Any], n: int, log_dir: Path | None = None, shard: int = 0) -> Any:
         """``build(rewards)`` (a vector env of ``n`` envs) around one worker, wrapped to collect its results
         (``shard``: which shard of a :class:`~arcs.train.shards.ShardedVecEnv` it is, naming its log)."""
         from arcs.rewards.sandbox.vec import BatchedRewardVecEnv
-        from arcs.runs.budget import deadline
 
         log_dir = log_dir or self.log_dir
-        worker = RewardWorker(self.source, n, self.label, replace(self.limits, deadline=deadline()),
+        worker = RewardWorker(self.source, n, self.label, self._worker_limits(),
                               log_dir / (WORKER_LOG if shard == 0 else f"reward_worker_shard{shard}.log")
                               if log_dir is not None else None)
         try:
