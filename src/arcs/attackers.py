@@ -29,7 +29,6 @@ SingleAttacker = Callable[[np.ndarray], np.ndarray]  # one observation -> one ac
 BatchAttacker = Callable[[np.ndarray], np.ndarray]  # observations (n, d) -> actions (n, ...)
 
 
-
 @dataclass
 class Attacker:
     """A resolved attacker: what it is, and its single-observation and batched forms."""

@@ -99,10 +99,10 @@ def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]
     A method setting must be one of the run's method (``cfg.method``, or the method a
     ``method=NAME`` among the items picks); another method's setting is refused, naming it.
     """
-    _check_method_keys(items, cfg.method)
     ppo_fields, run_fields = _fields(PPOConfig), _fields(AttackConfig)
     run_fields = {k: v for k, v in run_fields.items() if k not in ("ppo", "extra")}
     meth = method_fields()
+    _check_method_keys(items, cfg.method, list(ppo_fields), list(run_fields), meth)
     known = [f"ppo.{k}" for k in ppo_fields] + list(run_fields) + list(meth)
     applied: list[tuple[str, Any]] = []
     for item in items:
@@ -135,11 +135,13 @@ def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]
     return applied
 
 
-def _check_method_keys(items: list[str], method: str) -> None:
+def _check_method_keys(items: list[str], method: str, ppo: list[str], run: list[str],
+                       everyone: dict[str, Any]) -> None:
     """Refuse ``--set`` keys of method settings that ``method`` does not have (the method a
     ``--set method=NAME`` among them picks, if any), naming its own settings and the close matches.
 
-    ``ppo.*`` and run settings are checked by :func:`apply_overrides` itself.
+    ``ppo.*`` and run settings (``ppo``, ``run``: their names) are checked by :func:`apply_overrides`
+    itself; ``everyone``: every method setting any method declares.
     """
     from arcs.methods import METHODS
 
@@ -150,9 +152,6 @@ def _check_method_keys(items: list[str], method: str) -> None:
     if method not in METHODS:
         return  # the method check names the unknown method
     own = sorted(METHODS.entry(method).load().setting_names())
-    everyone = method_fields()
-    ppo = [f.name for f in dataclasses.fields(PPOConfig)]
-    run = [f.name for f in dataclasses.fields(AttackConfig) if f.name not in ("ppo", "extra")]
     settings = f"its settings: {', '.join(own)}" if own else "it has no method settings"
     for item in items:
         key = item.partition("=")[0].strip()

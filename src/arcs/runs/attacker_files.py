@@ -7,13 +7,14 @@ reward-search candidate; an unfinished run gives its latest checkpoint, and says
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
 from arcs.errors import ArcsError
+from arcs.runs.folder import RunFolder, read_json
 
 PHASES = ("pre", "plain", "cs")  # the attacker phases of a CS run folder
-
 
 # keys a run folder's config.json may carry beside the AttackConfig fields: a phase sub-folder's name,
 # a search candidate's label, the command that wrote it
@@ -29,8 +30,6 @@ def run_attacker(run: Path, phase: str | None = None) -> tuple[dict[str, Any], P
     ``train`` folder).  ``phase`` picks a phase of a CS run (from the run or from one of its phases).
     A run that stopped before its final attacker gives its latest checkpoint, and says so.
     """
-    from arcs.runs.folder import RunFolder
-
     if phase is not None and phase not in PHASES:
         raise ArcsError(f"unknown phase {phase!r}; phases: {', '.join(PHASES)}")
     run = training_folder(run)
@@ -77,11 +76,9 @@ def training_folder(run: Path) -> Path:
 
 def _candidate_config(run: Path, raw: dict[str, Any]) -> dict[str, Any]:
     """A search candidate's config: its own seed and steps over the search's game, victim and PPO."""
-    import json
-
     for up in (run, *run.parents):
         if (up / "search.json").is_file():
-            search = json.loads((up / "search.json").read_text())
+            search = read_json(up / "search.json")
             keep = ("game", "victim", "game_kwargs", "victim_stochastic", "ppo")
             return {**{k: search[k] for k in keep if k in search}, **raw}
     return raw
@@ -89,10 +86,6 @@ def _candidate_config(run: Path, raw: dict[str, Any]) -> dict[str, Any]:
 
 def _final_or_latest(run: Path) -> tuple[Path, Path | None]:
     """The folder's attacker.zip, else its latest checkpoint (with a note), else an error."""
-    import sys
-
-    from arcs.runs.folder import read_json
-
     if (run / "attacker.zip").is_file():
         return run / "attacker.zip", run / "vecnormalize.pkl"
     latest = run / "checkpoints" / "latest.json"
