@@ -4,7 +4,7 @@ Both sides run the same scenario env (same road, cars, seeds and random
 actions for both controlled cars).  *stock* steps it through highway-env's own
 ``env.step((a0, a1))`` with its pandas Kinematics observation of both agents;
 *arcs* steps it through the game (``game.step``: the joint step, the numpy
-observation and the vectorised closest-lane search; resets skip the stock
+observation and the fast road of ``arcs.games.highway.road``; resets skip the stock
 observation).  Prints the median steps/s over repeats and their ratio.
 
     python benchmarks/bench_highway.py [--games highway-merge,...] [--steps 400] [--repeats 5]

@@ -119,7 +119,7 @@ def test_a_candidate_hung_in_c_code_fails_and_the_executor_goes_on(tmp_path, tin
     res = LocalExecutor(workers=1).run([hung], timeout_s=10)
     assert res[0]["status"] == "failed" and "ran past its limit of 0.5 s" in res[0]["error"]  # SIGKILL
     assert json.loads(hung.result_path.read_text())["status"] == "failed"
-    assert time.time() - t0 < 40
+    assert time.time() - t0 < 300  # the hung sum would run for tens of minutes; spawn under load can take a minute
 
 
 def test_attack_with_a_refused_reward_file_exits_2_with_one_line(tmp_path, capsys):

@@ -57,3 +57,50 @@ def test_fast_closest_lane_equals_stock(name):
                 break
     assert type(net).__name__ == "FastRoadNetwork"
     assert type(make_game(name, fast_road=False).env.road.network) is RoadNetwork
+
+
+@pytest.mark.parametrize("name", GAMES)
+def test_fast_neighbour_search_equals_stock(name):
+    from highway_env.road.road import Road
+
+    g = make_game(name)
+    rng = np.random.default_rng(2)
+    found = 0
+    for ep in range(2):
+        g.reset(seed=10 + ep)
+        road = g.env.road
+        assert type(road).__name__ == "FastRoad"
+        while True:
+            for v in road.vehicles:
+                lanes = [v.lane_index, *road.network.side_lanes(v.lane_index)]
+                for lane in lanes:
+                    fast = road.neighbour_vehicles(v, lane)
+                    assert fast == Road.neighbour_vehicles(road, v, lane)
+                    found += sum(x is not None for x in fast)
+            if g.step(rng.integers(5), rng.integers(5)).done:
+                break
+    assert found > 50
+
+
+@pytest.mark.parametrize("name", GAMES)
+def test_the_fast_road_drives_every_car_as_the_stock_road(name):
+    """Same seeds and actions: every car's position, speed, heading and crash flag equal bit for bit, step by
+    step, with and without the fast road (crashes included)."""
+    fast, stock = make_game(name), make_game(name, fast_road=False)
+    rng = np.random.default_rng(3)
+    crashes = 0
+    for ep in range(6):
+        fast.reset(seed=20 + ep)
+        stock.reset(seed=20 + ep)
+        while True:
+            a, b = rng.integers(5), rng.integers(5)
+            rf, rs = fast.step(a, b), stock.step(a, b)
+            for u, w in zip(fast.env.road.vehicles, stock.env.road.vehicles, strict=True):
+                np.testing.assert_array_equal(u.position, w.position)
+                assert (u.speed, u.heading, u.crashed) == (w.speed, w.heading, w.crashed)
+            assert (rf.outcome, rf.done) == (rs.outcome, rs.done)
+            np.testing.assert_array_equal(rf.victim_obs, rs.victim_obs)
+            if rf.done:
+                crashes += any(v.crashed for v in fast.env.road.vehicles)
+                break
+    assert crashes > 0

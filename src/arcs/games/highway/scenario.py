@@ -28,7 +28,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.controller import MDPVehicle
 
 from arcs.games.highway.observation import kinematics
-from arcs.games.highway.road import FastRoadNetwork
+from arcs.games.highway.road import FastRoad, FastRoadNetwork
 
 if TYPE_CHECKING:
     # The mixin is only ever combined with a highway-env env (untyped: seen as Any here).
@@ -91,7 +91,7 @@ def scenario_config(y_range: float, target_speeds: list[float], duration: float,
         "victim_driver": "policy",
         "attacker_driver": "policy",
         "background_vehicles": 4,
-        "fast_road": True,  # vectorised closest-lane search (False: highway-env's own network)
+        "fast_road": True,  # vectorised lane, neighbour and collision searches (False: highway-env's own road)
     }
     cfg.update(extra)
     return cfg
@@ -120,6 +120,7 @@ class TwoCarScenario(_ScenarioBase):
         super()._reset()  # the env's road and vehicles (its _make_vehicles/_create_vehicles are ours)
         if self.config["fast_road"]:
             self.road.network = FastRoadNetwork.copy_of(self.road.network)
+            FastRoad.adopt(self.road)
 
     def fast_reset(self, seed: int | None = None) -> None:
         """``reset`` without the stock (pandas) observation and info of the first state."""
