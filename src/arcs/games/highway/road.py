@@ -87,7 +87,7 @@ class FastRoad(Road):
 
     @classmethod
     def adopt(cls, road: Road) -> FastRoad:
-        """``road`` itself, now a :class:`FastRoad` (the class adds methods only, no state)."""
+        """``road`` itself, now a :class:`FastRoad` (the class adds methods and a lane cache it builds on first use)."""
         road.__class__ = cls
         return road
 
