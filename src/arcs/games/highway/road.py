@@ -13,10 +13,10 @@ adjacent lanes (highway-env projects every vehicle on every searched lane), and
 every pair of vehicles is checked for a collision.  :class:`FastRoad` first
 drops the vehicles that are certainly off every searched straight lane (float
 arithmetic) and the pairs that are certainly too far apart to touch (one numpy
-pass over all pairs per frame; each
-with a 1 mm margin, so that rounding cannot drop a candidate), then runs
-highway-env's own per-vehicle and per-pair tests on what is left, in the same
-order: the same neighbours, crashes and impacts, by construction.
+pass over all pairs per frame), each with a 1 mm margin so that rounding cannot
+drop a candidate, then runs highway-env's own per-vehicle and per-pair tests on
+what is left, in the same order: the same neighbours, crashes and impacts, by
+construction.
 """
 
 from __future__ import annotations
@@ -29,6 +29,12 @@ from highway_env.vehicle.objects import Landmark
 # Candidates within this distance of a test's bound are kept for the exact test (metres).
 _MARGIN = 1e-3
 _PI, _TWO_PI, _INF = float(np.pi), float(2 * np.pi), float("inf")
+
+
+def _start_and_direction(lane: StraightLane) -> tuple[float, float, float, float]:
+    """A straight lane's start point and unit direction as plain floats (x, y, dx, dy)."""
+    (sx, sy), (dx, dy) = (float(x) for x in lane.start), (float(x) for x in lane.direction)
+    return sx, sy, dx, dy
 
 
 class FastRoadNetwork(RoadNetwork):
@@ -52,9 +58,7 @@ class FastRoadNetwork(RoadNetwork):
                 for _id, lane in enumerate(ls):
                     indexes.append((_from, _to, _id))
                     if type(lane) is StraightLane:  # SineLane subclasses it
-                        sx, sy = (float(x) for x in lane.start)
-                        dx, dy = (float(x) for x in lane.direction)
-                        rows.append((sx, sy, dx, dy, float(lane.length), float(lane.heading)))
+                        rows.append((*_start_and_direction(lane), float(lane.length), float(lane.heading)))
                     else:
                         rows.append(lane)
         self._cache = (n, indexes, rows)
@@ -115,15 +119,13 @@ class FastRoad(Road):
 
     def _box(self, lane: StraightLane) -> tuple[float, ...]:
         """``lane``'s start, direction and the bounds of ``on_lane(margin=1)``, widened by the margin, as floats."""
-        boxes = self.__dict__.setdefault("_boxes", {})
-        box = boxes.get(id(lane))
-        if box is None or box[0] is not lane:
-            sx, sy = (float(x) for x in lane.start)
-            dx, dy = (float(x) for x in lane.direction)
+        boxes = self.__dict__.setdefault("_boxes", {})  # lanes hash by identity
+        box = boxes.get(lane)
+        if box is None:
             length = lane.VEHICLE_LENGTH
-            box = boxes[id(lane)] = (lane, sx, sy, dx, dy, lane.width / 2 + 1 + _MARGIN, -length - _MARGIN,
-                                     lane.length + length + _MARGIN)
-        return box[1:]
+            box = boxes[lane] = (*_start_and_direction(lane), lane.width / 2 + 1 + _MARGIN, -length - _MARGIN,
+                                 lane.length + length + _MARGIN)
+        return box
 
     def neighbour_vehicles(self, vehicle, lane_index=None):
         """The vehicles just ahead of and just behind ``vehicle`` on ``lane_index`` (default: its own

@@ -91,7 +91,7 @@ def scenario_config(y_range: float, target_speeds: list[float], duration: float,
         "victim_driver": "policy",
         "attacker_driver": "policy",
         "background_vehicles": 4,
-        "fast_road": True,  # vectorised lane, neighbour and collision searches (False: highway-env's own road)
+        "fast_road": True,  # road.py's closest-lane, neighbour and collision searches (False: highway-env's own road)
     }
     cfg.update(extra)
     return cfg
