@@ -108,3 +108,24 @@ def test_each_envs_actions_come_from_its_own_stream():
     assert np.array_equal(a.actions[:, 0], c.actions[:, 0])
     assert not np.array_equal(a.actions[:, 1], c.actions[:, 1])
     assert obs0.shape == first.shape
+
+
+@pytest.mark.parametrize("env_id", ["Pendulum-v1", "CartPole-v1"])  # a Gaussian and a categorical head
+def test_acting_in_rows_is_acting_env_by_env_bit_for_bit(env_id):
+    model, venv = _model(env_id, n_envs=5)
+    venv.reset()
+    for _ in range(10):
+        venv.step(np.stack([venv.action_space.sample() for _ in range(venv.num_envs)]))
+    snap = PolicySnapshot.of(model.policy, venv)
+    assert snap is not None
+    obs_n = snap.normalise(np.random.default_rng(0).normal(0, 2, (5, *venv.observation_space.shape)))
+    streams = lambda: [np.random.default_rng(i) for i in range(5)]  # noqa: E731
+    rows_rngs, alone_rngs = streams(), streams()
+    for _ in range(30):
+        acts, logps, values = snap.act_rows(obs_n, rows_rngs)
+        for i in range(5):
+            a, lp, v = snap.act(obs_n[i], alone_rngs[i])
+            assert np.array_equal(acts[i], a) and logps[i] == lp and values[i] == v
+            assert values[i] == snap.value(obs_n[i])
+        obs_n = obs_n[::-1].copy()
+    assert np.array_equal(snap.values(obs_n), [snap.value(o) for o in obs_n])

@@ -10,6 +10,7 @@ import numpy as np
 from arcs.evaluation.stats import Interval, wilson
 from arcs.games.base import AttackerPolicy, Outcome
 from arcs.train.attacker_env import EnvSpec
+from arcs.victims.rows import RowActor
 
 
 @dataclass
@@ -44,10 +45,12 @@ def evaluate(spec: EnvSpec, policy: AttackerPolicy, episodes: int = 200, seed: i
 
     Episode ``k`` is seeded with ``seed + k``, so two attackers evaluated with
     the same seed meet the same starting states and victim noise.  ``parallel``
-    episodes run in lock-step so the policy is called on batches.
+    episodes run in lock-step so the policy is called on batches, and so are the victims that can
+    (:mod:`arcs.victims.rows`, each action bit for bit its own).
     """
     n_slots = max(1, min(parallel, episodes))
     envs = [spec.make() for _ in range(n_slots)]
+    victims = RowActor([e.victim for e in envs])  # the slots' victims in one forward pass, bit for bit
     obs: list[Any] = [None] * n_slots
     next_ep = 0
     counts = {o: 0 for o in Outcome}
@@ -68,8 +71,10 @@ def evaluate(spec: EnvSpec, policy: AttackerPolicy, episodes: int = 200, seed: i
     while any(o is not None for o in obs):
         live = [s for s in range(n_slots) if obs[s] is not None]
         actions = policy(np.stack([obs[s] for s in live]))
+        together = victims.act([envs[s].victim_obs if obs[s] is not None else None for s in range(n_slots)])
         for s, a in zip(live, actions, strict=True):
-            o, _, done, _, info = envs[s].step(a)
+            va = together[s]
+            o, _, done, _, info = envs[s].step(a) if va is None else envs[s].step_with(a, va)
             obs[s] = o
             if done:
                 counts[Outcome(info["outcome"])] += 1

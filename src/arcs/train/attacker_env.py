@@ -82,13 +82,24 @@ class AttackerEnv(gym.Env):
         self.context = RewardContext(None, 0, self.context.win_rate, self.victim.query)
         return attacker_obs, {}
 
+    @property
+    def victim_obs(self) -> np.ndarray | None:
+        """What the victim sees now (None before the first reset)."""
+        return self._victim_obs
+
     def step(self, action):
+        if self._attacker_obs is None:
+            raise RuntimeError("call reset() before step()")
+        return self.step_with(action, self.victim.act(self._victim_obs))
+
+    def step_with(self, action, victim_action: np.ndarray):
+        """:meth:`step` where the victim's action was computed outside (``victim.act`` at :attr:`victim_obs`:
+        a vector env's victims acting together, :mod:`arcs.victims.rows`)."""
         if self._attacker_obs is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(action, dtype=np.float32)
         s1 = self._attacker_obs
         victim_obs_before = self._victim_obs
-        victim_action = self.victim.act(victim_obs_before)
         res = self.game.step(victim_action, a)
         self._ep_len += 1
         if res.done:
@@ -99,9 +110,9 @@ class AttackerEnv(gym.Env):
                           res.attacker_reward, res.victim_reward, res.outcome.value if res.outcome else None,
                           self._ep_len, win_rate)
         self.context = ctx = RewardContext(res.outcome, self._ep_len, win_rate, self.victim.query)
-        self.reward_fn.context = ctx
+        self.reward_fn.context = ctx  # type: ignore[attr-defined]  # every reward may read the step's context
         if self.deferred:
-            self.reward_fn.submit(call)
+            self.reward_fn.submit(call)  # type: ignore[attr-defined]  # a deferred reward's (see the class)
             reward = 0.0
         else:
             reward, comps = self.reward_fn.compute(*call.args())
@@ -116,6 +127,7 @@ class AttackerEnv(gym.Env):
             info["victim_action"] = np.asarray(victim_action, dtype=np.float32)
             info["victim_next_obs"] = res.victim_obs
         if res.done:
+            assert res.outcome is not None  # a finished game has an outcome
             info["outcome"] = res.outcome.value
             if not self.deferred:
                 self._tally.close(info, self._ep_len)

@@ -6,7 +6,8 @@ slowest shard: on 2 cores the shards were idle a third of the time.  Here each
 shard receives a frozen copy of the policy (:class:`PolicySnapshot`: the MLP's
 weights, the action distribution, the observation statistics of the normaliser)
 and steps its envs for the whole rollout on its own, sampling every env's actions
-from that env's own random stream.  The trainer then replays the rollout step by
+from that env's own random stream, with one forward pass for all its envs per
+step (:mod:`arcs.rowwise`: each env's row bit for bit its one-env result).  The trainer then replays the rollout step by
 step into the rollout buffer and the callbacks (outcome monitor, critical-state
 fine-tuning, deferred rewards, checkpoints, time limit) exactly as
 ``collect_rollouts`` hands them over, updates the normaliser's statistics, and
@@ -41,6 +42,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from arcs.rowwise import matmul_rows
 from arcs.victims.mlp import torch_linear_layers
 
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
@@ -52,6 +54,18 @@ Layer = tuple[np.ndarray, np.ndarray, str]  # (W^T, b, activation name)
 def _forward(layers: list[Layer], x: np.ndarray) -> np.ndarray:
     for w, b, act in layers:
         x = x @ w + b
+        if act == "tanh":
+            x = np.tanh(x)
+        elif act == "relu":
+            x = np.maximum(x, 0.0)
+    return x
+
+
+def _forward_rows(layers: list[Layer], x: np.ndarray) -> np.ndarray:
+    """:func:`_forward` of each row of ``x`` (shape ``(n, d)``), in one call per layer, every row bit for
+    bit its own one-observation result (:mod:`arcs.rowwise`)."""
+    for w, b, act in layers:
+        x = matmul_rows(x, w) + b
         if act == "tanh":
             x = np.tanh(x)
         elif act == "relu":
@@ -131,13 +145,39 @@ class PolicySnapshot:
             z = (action.astype(np.float64) - out) / std
             logp = float(np.sum(-0.5 * z * z - self.log_std - _LOG_SQRT_2PI))
         else:
-            logits = out - out.max()
-            logz = np.log(np.exp(logits).sum())
-            cdf = np.cumsum(np.exp(logits - logz))
-            a = min(int(np.searchsorted(cdf, rng.random() * cdf[-1], side="right")), len(cdf) - 1)
+            a, logp = self._categorical(out, rng)
             action = np.asarray(a, dtype=np.int64)
-            logp = float(logits[a] - logz)
         return action, logp, self.value(obs_n)
+
+    @staticmethod
+    def _categorical(out: np.ndarray, rng: np.random.Generator) -> tuple[int, float]:
+        """(index drawn from ``rng``, its log-probability) of the categorical head's output ``out``."""
+        logits = out - out.max()
+        logz = np.log(np.exp(logits).sum())
+        cdf = np.cumsum(np.exp(logits - logz))
+        a = min(int(np.searchsorted(cdf, rng.random() * cdf[-1], side="right")), len(cdf) - 1)
+        return a, float(logits[a] - logz)
+
+    def values(self, obs_n: np.ndarray) -> np.ndarray:
+        """The critic's values of a batch of normalised observations (each row as :meth:`value` gives it)."""
+        return _forward_rows(self.vf, obs_n)[:, 0]
+
+    def act_rows(self, obs_n: np.ndarray, rngs: list[np.random.Generator]
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(actions, log-probabilities, values) of a batch of envs, env ``i`` drawing from ``rngs[i]``:
+        row ``i`` is bit for bit what :meth:`act` gives env ``i`` alone, with one forward pass for all."""
+        out = _forward_rows(self.pi, obs_n)
+        values = self.values(obs_n)
+        if self.kind == "gaussian":
+            assert self.log_std is not None
+            std = np.exp(self.log_std)
+            noise = np.stack([rng.standard_normal(out.shape[1:]) for rng in rngs])
+            actions = (out + std * noise).astype(np.float32)
+            z = (actions.astype(np.float64) - out) / std
+            logp = np.sum(-0.5 * z * z - self.log_std - _LOG_SQRT_2PI, axis=1)
+            return actions, logp, values
+        acts, logps = zip(*(self._categorical(row, rng) for row, rng in zip(out, rngs, strict=True)), strict=True)
+        return np.asarray(acts, dtype=np.int64), np.asarray(logps), values
 
     def env_action(self, action: np.ndarray) -> np.ndarray:
         """The action(s) the env receives (Box actions clipped to the space's bounds, as SB3 does)."""
@@ -188,9 +228,7 @@ def collect(venv: VecEnv, snap: PolicySnapshot, obs0: np.ndarray, rngs: list[np.
     infos: list[list[dict[str, Any]]] = []
     obs[0] = obs0
     for t in range(n_steps):
-        obs_n = snap.normalise(obs[t])
-        for i in range(n):
-            actions[t, i], logp[t, i], values[t, i] = snap.act(obs_n[i], rngs[i])
+        actions[t], logp[t], values[t] = snap.act_rows(snap.normalise(obs[t]), rngs)
         venv.step_async(snap.env_action(actions[t]))
         obs[t + 1], rewards[t], dones[t], step_infos = venv.step_wait()
         for i in map(int, np.flatnonzero(dones[t])):
@@ -202,7 +240,7 @@ def collect(venv: VecEnv, snap: PolicySnapshot, obs0: np.ndarray, rngs: list[np.
                     term[t, i] = snap.value(terminal)
         infos.append(step_infos)
     last = snap.normalise(obs[n_steps])
-    values[n_steps] = [snap.value(last[i]) for i in range(n)]
+    values[n_steps] = snap.values(last)
     return Rollout(obs, actions, logp, values, rewards, dones, term, infos, rngs)
 
 

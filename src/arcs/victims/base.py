@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from collections.abc import Hashable, Sequence
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
@@ -85,3 +86,17 @@ def sample_uniform(space: gym.spaces.Space, rng: np.random.Generator) -> np.ndar
     if isinstance(space, gym.spaces.Discrete):
         return np.asarray(space.start + rng.integers(space.n), dtype=np.int64)
     raise TypeError(f"no uniform sampler for action space {space}")
+
+
+@runtime_checkable
+class ActsInRows(Protocol):
+    """A victim whose copies in a vector env's envs can act in one call (:mod:`arcs.victims.rows`)."""
+
+    def row_key(self) -> Hashable:
+        """Victims with equal keys can act together in ``act_rows``."""
+        ...
+
+    @classmethod
+    def act_rows(cls, victims: Sequence[Any], obs: np.ndarray) -> list[np.ndarray]:
+        """``[v.act(o) for v, o in zip(victims, obs)]``, bit for bit, for victims of one key."""
+        ...

@@ -9,14 +9,17 @@ action bounds and a ``meta`` JSON string (how it was trained, measured win rates
 
 from __future__ import annotations
 
+import hashlib
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Hashable, Sequence
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from arcs.errors import ArcsError
+from arcs.rowwise import matmul_rows
 
 _ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0)}
 
@@ -53,6 +56,25 @@ class MLPPolicy:
         for w, b in hidden:
             x = self.act_fn(x @ w + b)
         return x @ w_out + b_out
+
+    def mean_rows(self, obs: np.ndarray) -> np.ndarray:
+        """:meth:`mean` of each row of a batch ``(n, obs_dim)``, each row bit for bit its one-observation
+        result (:mod:`arcs.rowwise`; ``mean`` of a batch sums in BLAS's matrix order instead)."""
+        x = np.clip((np.asarray(obs, np.float64) - self.obs_mean) * self.obs_scale, -self.obs_clip, self.obs_clip)
+        *hidden, (w_out, b_out) = self.weights
+        for w, b in hidden:
+            x = self.act_fn(matmul_rows(x, w) + b)
+        return matmul_rows(x, w_out) + b_out
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """A digest of everything that decides the policy's actions (equal digests: the same policy)."""
+        h = hashlib.sha256(f"{self.activation} {self.obs_clip!r}".encode())
+        for a in (*(x for wb in self.weights for x in wb), self.obs_mean, self.obs_scale, self.std, self.low,
+                  self.high):
+            h.update(repr(a.shape).encode())
+            h.update(np.ascontiguousarray(a).tobytes())
+        return h.hexdigest()
 
     def action(self, obs: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
         """Clipped action: the mean, or a Gaussian sample around it when ``rng`` is given."""
@@ -109,6 +131,20 @@ class MLPVictim:
 
     def query(self, obs: np.ndarray) -> np.ndarray:
         return self.policy.action(obs)
+
+    def row_key(self) -> Hashable:
+        """Victims with equal keys act together in :meth:`act_rows`: one policy, the same noise setting."""
+        return (MLPVictim, id(self.policy), self.stochastic)
+
+    @classmethod
+    def act_rows(cls, victims: Sequence[MLPVictim], obs: np.ndarray) -> list[np.ndarray]:
+        """``[v.act(o) for v, o in zip(victims, obs)]`` with one forward pass, bit for bit (the victims
+        share one policy and noise setting: equal :meth:`row_key`)."""
+        policy = victims[0].policy
+        a = policy.mean_rows(obs)
+        if victims[0].stochastic:
+            a = a + policy.std * np.stack([v.rng.standard_normal(a.shape[1:]) for v in victims])
+        return list(np.clip(a, policy.low, policy.high).astype(np.float32))
 
 
 def torch_linear_layers(module: Any, dtype: Any = None) -> list[tuple[np.ndarray, np.ndarray, str]] | None:

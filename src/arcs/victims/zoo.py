@@ -29,12 +29,15 @@ import pickle
 import tempfile
 import urllib.error
 import urllib.request
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
 from arcs.errors import ArcsError
+from arcs.rowwise import matmul_rows
 
 ACTION_DIM = 17
 DEFAULT_BASE_URL = "https://raw.githubusercontent.com/openai/multiagent-competition/master/agent-zoo/"
@@ -204,6 +207,41 @@ class ZooPolicy:
             act = act + self.std * noise
         return act, new_state
 
+    def step_rows(self, obs: np.ndarray, states: np.ndarray | None, noise: np.ndarray | None = None):
+        """:meth:`step` of a batch (``obs`` ``(n, obs_dim)``, ``states`` ``(n, 256)`` or None, ``noise``
+        ``(n, action_dim)`` or None), each row bit for bit its own ``step`` (:mod:`arcs.rowwise`)."""
+        x = self.normalise(obs)
+        if self.kind == "mlp":
+            h = np.tanh(matmul_rows(x, self.w1) + self.b1)
+            h = np.tanh(matmul_rows(h, self.w2) + self.b2)
+            new_states = None
+        else:
+            assert states is not None, "the LSTM victim needs its states (initial_state() per row)"
+            xh = np.empty((len(x), 256), dtype=np.float32)
+            np.maximum(matmul_rows(x, self.w1) + self.b1, 0.0, out=xh[:, :128])
+            xh[:, 128:] = states[:, 128:]
+            g = matmul_rows(xh, self.kernel) + self.b_lstm
+            sig = _sigmoid(g)
+            new_states = np.empty((len(x), 256), dtype=np.float32)
+            c = new_states[:, :128]
+            np.multiply(states[:, :128], sig[:, 256:384], out=c)
+            c += sig[:, :128] * np.tanh(g[:, 128:256])
+            np.multiply(np.tanh(c), sig[:, 384:], out=new_states[:, 128:])
+            h = np.ascontiguousarray(new_states[:, 128:])
+        act = matmul_rows(h, self.w3) + self.b3
+        if noise is not None:
+            act = act + self.std * noise
+        return act, new_states
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """A digest of everything that decides the policy's actions (equal digests: the same policy)."""
+        h = hashlib.sha256(f"{self.kind} {self.obs_dim} {self.action_dim}".encode())
+        for attr in ("_mean32", "_inv_std32", "w1", "b1", "w2", "b2", "kernel", "b_lstm", "w3", "b3", "std"):
+            if hasattr(self, attr):
+                h.update(np.ascontiguousarray(getattr(self, attr)).tobytes())
+        return h.hexdigest()
+
 
 def load_policy_file(path: str | Path, obs_dim: int, name: str | None = None) -> ZooPolicy:
     """Read one pickled parameter file (refusing sizes that match neither layout)."""
@@ -246,6 +284,23 @@ class ZooVictim:
     def query(self, obs: np.ndarray) -> np.ndarray:
         action, _ = self.policy.step(obs, self.state, None)
         return action.astype(np.float32)
+
+    def row_key(self) -> Hashable:
+        """Victims with equal keys act together in :meth:`act_rows`: one policy, the same noise setting."""
+        return (ZooVictim, id(self.policy), self.stochastic)
+
+    @classmethod
+    def act_rows(cls, victims: Sequence[ZooVictim], obs: np.ndarray) -> list[np.ndarray]:
+        """``[v.act(o) for v, o in zip(victims, obs)]`` with one forward pass, bit for bit (the victims
+        share one policy and noise setting: equal :meth:`row_key`); each victim's state advances."""
+        policy = victims[0].policy
+        noise = np.stack([v.rng.standard_normal(v._a) for v in victims]) if victims[0].stochastic else None
+        states = np.stack([v.state for v in victims]) if policy.recurrent else None  # type: ignore[misc]
+        actions, new_states = policy.step_rows(obs, states, noise)
+        if new_states is not None:
+            for v, s in zip(victims, new_states, strict=True):
+                v.state = s.copy()
+        return list(actions.astype(np.float32))
 
 
 # -- names and folders --------------------------------------------------------------------------
