@@ -87,3 +87,13 @@ def test_per_game_method_defaults_sit_between_the_typed_defaults_and_the_users_s
     monkeypatch.setenv("ARCS_HYPERPARAMS", str(own))
     assert main(["attack", "--game", "pass2d", "--out", str(tmp_path / "c"), *tiny]) == 2
     assert "eval_episode" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("method, item", [("arcs", "ppo.lerning_rate=1"), ("arcs", "lamda=0.1"), ("arcs", "nosuch.thing=1"),
+                                          ("baseline1", "critical.c3=1"), ("baseline1", "stepz=3")])
+def test_every_unknown_key_gets_one_refusal_naming_the_methods_ppos_and_the_runs_settings(method, item):
+    with pytest.raises(ArcsError) as err:
+        apply_overrides(AttackConfig(method=method), [item])
+    text = str(err.value)
+    assert text.startswith(f"--set {item.partition('=')[0]}: no such setting")
+    assert f"method {method}: " in text and "PPO: ppo.NAME (learning_rate" in text and "the run's: game" in text

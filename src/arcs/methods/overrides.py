@@ -85,12 +85,34 @@ def _convert(text: str, kind: Any, key: str) -> Any:
     raise ArcsError(f"--set {key}={text}: expected a value of type {name}")
 
 
-def _unknown(key: str, known: list[str]) -> ArcsError:
-    close = difflib.get_close_matches(key, known, n=3)
+def _unknown(key: str, method: str, ppo: list[str], run: list[str]) -> ArcsError:
+    """The one refusal of an unknown ``--set`` key: the close matches among the settings ``method`` takes
+    (all methods' when it is not a method), then those settings, PPO's and the run's."""
+    from arcs.methods import METHODS
+
+    if method in METHODS:
+        own = sorted(METHODS.entry(method).load().setting_names())
+        part = f"method {method}: " + (f"its settings: {', '.join(own)}" if own else "it has no method settings")
+    else:
+        own, part = sorted(method_fields()), "the methods' settings: see `arcs methods`"
+    head, dot, name = key.partition(".")
+    prefix = f"{head}." if dot and head in SECTIONS else ""
+    pool = [prefix + n for n in own] + [f"ppo.{n}" for n in ppo] + run
+    close = difflib.get_close_matches(key, pool, n=3, cutoff=0.6)
+    if not close and prefix:  # a short name (c3): the settings of its own length that share its start
+        close = [prefix + n for n in own if len(n) == len(name) and n[0] == name[0]][:3]
     hint = f" (did you mean {' or '.join(close)}?)" if close else ""
-    return ArcsError(f"--set {key}: no such setting{hint}; settings: ppo.* ({', '.join(_fields(PPOConfig))}), "
-                     f"the run's ({', '.join(k for k in _fields(AttackConfig) if k not in ('ppo', 'extra'))}) "
-                     f"and the methods' (see `arcs methods`)")
+    return ArcsError(f"--set {key}: no such setting{hint}; {part}; PPO: ppo.NAME ({', '.join(ppo)}); "
+                     f"the run's: {', '.join(run)}")
+
+
+def _picked_method(items: list[str], method: str) -> str:
+    """The run's method after ``items``: the last ``method=NAME`` among them, else ``method``."""
+    for item in items:
+        key, _, value = item.partition("=")
+        if key.strip() == "method":
+            method = value.strip()
+    return method
 
 
 def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]]:
@@ -102,8 +124,9 @@ def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]
     ppo_fields, run_fields = _fields(PPOConfig), _fields(AttackConfig)
     run_fields = {k: v for k, v in run_fields.items() if k not in ("ppo", "extra")}
     meth = method_fields()
-    _check_method_keys(items, cfg.method, list(ppo_fields), list(run_fields), meth)
-    known = [f"ppo.{k}" for k in ppo_fields] + list(run_fields) + list(meth)
+    method = _picked_method(items, cfg.method)
+    _check_method_keys(items, method, list(ppo_fields), list(run_fields), meth)
+    unknown = lambda k: _unknown(k, method, list(ppo_fields), list(run_fields))  # noqa: E731
     applied: list[tuple[str, Any]] = []
     for item in items:
         key, sep, text = item.partition("=")
@@ -113,16 +136,16 @@ def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]
         head, dot, name = key.partition(".")
         if dot and head == "ppo":
             if name not in ppo_fields:
-                raise _unknown(key, known)
+                raise unknown(key)
             value = _convert(text, ppo_fields[name], key)
             setattr(cfg.ppo, name, value)
         elif dot and head in SECTIONS:
             if name not in meth:
-                raise _unknown(name, known)
+                raise unknown(key)
             value = _convert(text, meth[name], key)
             cfg.extra[name] = value
         elif dot:
-            raise _unknown(key, known)
+            raise unknown(key)
         elif key in run_fields:
             value = _convert(text, run_fields[key], key)
             setattr(cfg, key, value)
@@ -130,25 +153,21 @@ def apply_overrides(cfg: AttackConfig, items: list[str]) -> list[tuple[str, Any]
             value = _convert(text, meth[key], key)
             cfg.extra[key] = value
         else:
-            raise _unknown(key, known)
+            raise unknown(key)
         applied.append((key, value))
     return applied
 
 
 def _check_method_keys(items: list[str], method: str, ppo: list[str], run: list[str],
                        everyone: dict[str, Any]) -> None:
-    """Refuse ``--set`` keys of method settings that ``method`` does not have (the method a
-    ``--set method=NAME`` among them picks, if any), naming its own settings and the close matches.
+    """Refuse ``--set`` keys of method settings that ``method`` (the run's, after the items) does not
+    have: another method's setting names the methods that have it, anything else is :func:`_unknown`.
 
     ``ppo.*`` and run settings (``ppo``, ``run``: their names) are checked by :func:`apply_overrides`
     itself; ``everyone``: every method setting any method declares.
     """
     from arcs.methods import METHODS
 
-    for item in items:
-        key, _, value = item.partition("=")
-        if key.strip() == "method":
-            method = value.strip()
     if method not in METHODS:
         return  # the method check names the unknown method
     own = sorted(METHODS.entry(method).load().setting_names())
@@ -167,11 +186,4 @@ def _check_method_keys(items: list[str], method: str, ppo: list[str], run: list[
             who = ", ".join(users[:-1]) + (" and " if len(users) > 1 else "") + users[-1]
             raise ArcsError(f"--set {key}: method {method} has no setting {name} (a setting of {who}); "
                             f"{settings}")
-        prefix = f"{head}." if dot and head in SECTIONS else ""
-        pool = [prefix + n for n in own] + [f"ppo.{n}" for n in ppo] + run
-        close = difflib.get_close_matches(key, pool, n=3, cutoff=0.5)
-        if not close and prefix:  # a short name (c3): the settings of its own length that share its start
-            close = [prefix + n for n in own if len(n) == len(name) and n[0] == name[0]][:3]
-        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
-        raise ArcsError(f"--set {key}: no such setting{hint}; method {method}: {settings}; PPO: ppo.NAME "
-                        f"({', '.join(ppo)}); the run's: {', '.join(run)}")
+        raise _unknown(key, method, ppo, run)
