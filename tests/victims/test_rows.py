@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from arcs.config import PPOConfig
+from arcs.evaluation.evaluate import evaluate
 from arcs.rowwise import matmul_rows
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.ppo import make_vec_env
 from arcs.victims.mlp import MLPPolicy, MLPVictim
-from arcs.evaluation.evaluate import evaluate
 from arcs.victims.rows import RowActor, act_groups, row_groups, share_policies
 from arcs.victims.zoo import ZooPolicy, ZooVictim, lstm_size, mlp_size
 
