@@ -2,8 +2,9 @@
 
 For each game, in one run:
 
-- **raw env steps/s per core**: the simulator alone on one core. For the MuJoCo
-  games, bare ``mujoco.mj_step`` replaying the controls of attacker-env episodes
+- **raw env steps/s per core**: the simulator alone on one core, measured before and after the
+  training run (the mean of the two: a shared machine's speed drifts over minutes; both printed).
+  For the MuJoCo games, bare ``mujoco.mj_step`` replaying the controls of attacker-env episodes
   from their start states (:func:`bench_mujoco.measure`, this thread's CPU time);
   for the built-in games, the game's own ``step`` with random actions (one
   process, wall time);
@@ -110,8 +111,12 @@ def main() -> None:
     for game in args.games.split(","):
         rows: list[tuple[float, ...]] = []
         for _ in range(args.repeats):
-            raw = raw_per_core(game, args.raw_steps if game in MUJOCO else 20 * args.raw_steps)
+            n_raw = args.raw_steps if game in MUJOCO else 20 * args.raw_steps
+            before = raw_per_core(game, n_raw)
             sps, used = training(game, args.steps)
+            after = raw_per_core(game, n_raw)  # the machine's speed drifts: raw is the mean around the run
+            raw = (before + after) / 2
+            print(f"  {game}: raw {before:.0f} before the run, {after:.0f} after", flush=True)
             one, _ = (float("nan"), 0) if args.one_run_only else training(game, args.steps, "dummy")
             both = float("nan") if args.one_run_only else side_by_side(game, args.steps, cores)
             rows.append((raw, sps, used, sps / (raw * used), one, sps / one, both, both / (raw * cores)))
