@@ -52,18 +52,14 @@ Layer = tuple[np.ndarray, np.ndarray, str]  # (W^T, b, activation name)
 
 
 def _forward(layers: list[Layer], x: np.ndarray) -> np.ndarray:
-    for w, b, act in layers:
-        x = x @ w + b
-        if act == "tanh":
-            x = np.tanh(x)
-        elif act == "relu":
-            x = np.maximum(x, 0.0)
-    return x
+    """The layers' output at one observation: :func:`_forward_rows` of a one-row batch (the same bits as
+    ``x @ w`` layer by layer, :mod:`arcs.rowwise`)."""
+    return _forward_rows(layers, x[None])[0]
 
 
 def _forward_rows(layers: list[Layer], x: np.ndarray) -> np.ndarray:
-    """:func:`_forward` of each row of ``x`` (shape ``(n, d)``), in one call per layer, every row bit for
-    bit its own one-observation result (:mod:`arcs.rowwise`)."""
+    """The layers' output at each row of ``x`` (shape ``(n, d)``), in one call per layer, every row bit
+    for bit its own one-observation result (:mod:`arcs.rowwise`)."""
     for w, b, act in layers:
         x = matmul_rows(x, w) + b
         if act == "tanh":
