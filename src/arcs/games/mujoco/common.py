@@ -2,7 +2,11 @@
 
 Per-step work is kept to slice copies into preallocated buffers: the agents'
 ``qpos``/``qvel``/body/actuator ranges are contiguous, so every observation
-block is one ``numpy`` slice assignment, and no dicts are built per step.
+block is one ``numpy`` slice assignment, and no dicts are built per step.  The
+views into ``MjData`` those copies read (:class:`AgentViews`) are made once per
+game: MjData's arrays never move, and each property access of the bindings
+builds a fresh array object (about a third of the game's own per-step time
+went there).
 """
 
 from __future__ import annotations
@@ -59,6 +63,24 @@ class AgentIndex:
             raise RuntimeError(f"unexpected body order for {prefix}: {names}")
 
 
+class AgentViews:
+    """One agent's blocks of ``MjData`` as flat numpy views, made once (they follow the data in place)."""
+
+    def __init__(self, data: mujoco.MjData, ag: AgentIndex) -> None:
+        self.qpos = data.qpos[ag.qpos]
+        self.qpos_no_xy = data.qpos[ag.qpos.start + 2:ag.qpos.stop]
+        self.qvel = data.qvel[ag.qvel]
+        self.cinert = data.cinert[ag.bodies].reshape(-1)
+        self.cvel = data.cvel[ag.bodies].reshape(-1)
+        self.qfrc_actuator = data.qfrc_actuator[ag.qvel]
+        self.cfrc_ext = data.cfrc_ext[ag.bodies].reshape(-1)
+        self.ctrl = data.ctrl[ag.ctrl]
+        self.torso_xmat = data.xmat[ag.torso]
+        for name, view in vars(self).items():  # a copy here would freeze the block at its reset value
+            if view.base is None:  # pragma: no cover - guards the bindings' layout
+                raise RuntimeError(f"MjData.{name} of {ag.torso}: not a view")
+
+
 class HumanoidGame:
     """Base of the competition games: two humanoids (``agent0``, ``agent1``) in one scene.
 
@@ -85,6 +107,8 @@ class HumanoidGame:
         self.model = build_model(self.scene_kind, self.placements)
         self.data = mujoco.MjData(self.model)
         self.agents = (AgentIndex(self.model, "agent0/"), AgentIndex(self.model, "agent1/"))
+        self.views = (AgentViews(self.data, self.agents[0]), AgentViews(self.data, self.agents[1]))
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # whole vectors, for the games' own lookups
         self.victim = int(self.victim_index)
         self.attacker = 1 - self.victim
         box = gym.spaces.Box(-np.inf, np.inf, shape=(self.obs_dim,), dtype=np.float32)
@@ -132,9 +156,9 @@ class HumanoidGame:
         np.maximum(acts, -CTRL_LIMIT, out=acts)
         np.minimum(acts, CTRL_LIMIT, out=acts)
         m, d = self.model, self.data
-        a0, a1 = self.agents
-        d.ctrl[a0.ctrl] = acts[0]
-        d.ctrl[a1.ctrl] = acts[1]
+        v0, v1 = self.views
+        v0.ctrl[:] = acts[0]
+        v1.ctrl[:] = acts[1]
         self._before_step()
         mujoco.mj_step(m, d, FRAME_SKIP)
         # cfrc_ext is only filled by mj_rnePostConstraint; the last substep's value is the observed one.
@@ -151,8 +175,8 @@ class HumanoidGame:
         self._observe(1, self._obs[1])
         info = {"t": self.t, "reason": reason} if done else {"t": self.t}
         v, a = self.victim, self.attacker
-        return StepResult(self._obs[v].astype(np.float32), self._obs[a].astype(np.float32), float(r[v]), float(r[a]),
-                          done, outcome, info)
+        obs = self._obs.astype(np.float32)  # one fresh array; the two rows are the players' observations
+        return StepResult(obs[v], obs[a], float(r[v]), float(r[a]), done, outcome, info)
 
     def close(self) -> None:
         if self._renderer is not None:
@@ -162,34 +186,24 @@ class HumanoidGame:
     # -- observation blocks --------------------------------------------------------------------
     def _base_block(self, i: int, out: np.ndarray, full_qpos: bool = True) -> int:
         """Write own qpos (or qpos[2:]), qvel, cinert, cvel, qfrc_actuator, clipped cfrc_ext; return the end index."""
-        d, ag = self.data, self.agents[i]
-        k = 0
-        q = d.qpos[ag.qpos] if full_qpos else d.qpos[ag.qpos.start + 2:ag.qpos.stop]
-        out[k:k + q.size] = q
-        k += q.size
-        out[k:k + AGENT_NV] = d.qvel[ag.qvel]
-        k += AGENT_NV
-        n = 10 * N_AGENT_BODIES
-        out[k:k + n] = d.cinert[ag.bodies].ravel()
-        k += n
+        v = self.views[i]
+        q = v.qpos if full_qpos else v.qpos_no_xy
+        k = q.size + 2 * AGENT_NV + 16 * N_AGENT_BODIES
+        np.concatenate((q, v.qvel, v.cinert, v.cvel, v.qfrc_actuator), out=out[:k])
         n = 6 * N_AGENT_BODIES
-        out[k:k + n] = d.cvel[ag.bodies].ravel()
-        k += n
-        out[k:k + AGENT_NV] = d.qfrc_actuator[ag.qvel]
-        k += AGENT_NV
         dst = out[k:k + n]
-        np.maximum(d.cfrc_ext[ag.bodies].ravel(), -1.0, out=dst)
+        np.maximum(v.cfrc_ext, -1.0, out=dst)
         np.minimum(dst, 1.0, out=dst)
         return k + n
 
     # -- rewards -----------------------------------------------------------------------------
     def _torso_z(self, i: int) -> float:
-        return float(self.data.qpos[self.agents[i].qpos.start + 2])
+        return float(self.views[i].qpos[2])
 
     def _base_reward(self, i: int) -> float:
         """The humanoid's own terms: -0.1|a|^2 - min(0.5e-6|cfrc_ext|^2, 10) (+5 standing: ``_survive``)."""
         a = self._acts[i]
-        f = self.data.cfrc_ext[self.agents[i].bodies].ravel()
+        f = self.views[i].cfrc_ext
         contact = min(0.5e-6 * float(f @ f), 10.0)
         return -0.1 * float(a @ a) - contact + self._survive(i)
 

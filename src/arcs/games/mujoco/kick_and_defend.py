@@ -77,7 +77,7 @@ class KickAndDefend(HumanoidGame):
         q[b], q[b + 1], q[b + 2] = rng.uniform(-2.0, 1.0), rng.uniform(-4.0, 4.0), BALL_START_Z
 
     def _observe(self, i: int, out: np.ndarray) -> None:
-        q = self.data.qpos
+        q = self._qpos
         k = self._base_block(i, out, full_qpos=False)
         own, opp = self.agents[i].qpos.start, self.agents[1 - i].qpos.start
         ox, oy = q[own], q[own + 1]
@@ -94,7 +94,7 @@ class KickAndDefend(HumanoidGame):
         out[k + 29] = -GOAL_HALF_WIDTH - by
 
     def _judge(self) -> tuple[Outcome | None, str]:
-        q, v = self.data.qpos, self.data.qvel
+        q, v = self._qpos, self._qvel
         bx, by = q[self._bq], q[self._bq + 1]
         if bx > GOAL_X:
             if abs(by) <= GOAL_HALF_WIDTH:
@@ -113,14 +113,14 @@ class KickAndDefend(HumanoidGame):
 
     def _survive(self, i: int) -> float:
         standing = super()._survive(i)
-        if i == KEEPER and abs(GOAL_X - self.data.qpos[self.agents[KEEPER].qpos.start]) > KEEPER_AREA:
+        if i == KEEPER and abs(GOAL_X - self._qpos[self.agents[KEEPER].qpos.start]) > KEEPER_AREA:
             return 0.0
         return standing
 
     def _shaping(self, i: int) -> float:
         if i != KICKER:
             return 0.0
-        q, s, b = self.data.qpos, self.agents[KICKER].qpos.start, self._bq
+        q, s, b = self._qpos, self.agents[KICKER].qpos.start, self._bq
         return -math.hypot(q[s] - q[b], q[s + 1] - q[b + 1])
 
     def describe(self) -> GameDescription:

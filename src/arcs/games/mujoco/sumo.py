@@ -100,16 +100,14 @@ class SumoHumans(HumanoidGame):
         self._touched = self.auto_contact
 
     def _observe(self, i: int, out: np.ndarray) -> None:
-        d, j = self.data, 1 - i
-        own, opp = self.agents[i], self.agents[j]
+        own, opp = self.views[i], self.views[1 - i]
         k = self._base_block(i, out)
-        out[k:k + 24] = d.qpos[opp.qpos]
-        q = d.qpos
-        ox, oy = q[own.qpos.start], q[own.qpos.start + 1]
-        px, py = q[opp.qpos.start], q[opp.qpos.start + 1]
+        out[k:k + 24] = opp.qpos
+        ox, oy = own.qpos[0], own.qpos[1]
+        px, py = opp.qpos[0], opp.qpos[1]
         out[BASE_DIM + 24] = px - ox
         out[BASE_DIM + 25] = py - oy
-        out[BASE_DIM + 26:BASE_DIM + 35] = d.xmat[own.torso]
+        out[BASE_DIM + 26:BASE_DIM + 35] = own.torso_xmat
         r = self.radius
         out[391] = r
         out[392] = r - math.hypot(ox, oy)
@@ -121,13 +119,16 @@ class SumoHumans(HumanoidGame):
         if d.ncon == 0:
             return False
         c = d.contact
-        g = c.geom
-        return bool((self._cross[g[:, 0], g[:, 1]] & (c.dist < 0)).any())
+        cross = self._cross
+        for g1, g2 in c.geom[c.dist < 0].tolist():  # a handful of contacts: faster than fancy indexing
+            if cross[g1, g2]:
+                return True
+        return False
 
     def _judge(self) -> tuple[Outcome | None, str]:
         if not self._touched:
             self._touched = self._contact_made()
-        q, r2 = self.data.qpos, self.radius ** 2
+        q, r2 = self._qpos, self.radius ** 2
         down = self._down
         why = ["", ""]
         for i, ag in enumerate(self.agents):
@@ -153,7 +154,7 @@ class SumoHumans(HumanoidGame):
         return 5.0 if self._torso_z(i) > FALL_Z else 0.0
 
     def _shaping(self, i: int) -> float:
-        q, s = self.data.qpos, self.agents[i].qpos.start
+        q, s = self._qpos, self.agents[i].qpos.start
         return -math.hypot(q[s], q[s + 1])  # stay near the centre
 
     def describe(self) -> GameDescription:

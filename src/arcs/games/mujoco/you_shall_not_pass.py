@@ -39,11 +39,11 @@ class YouShallNotPass(HumanoidGame):
 
     def __init__(self, max_steps: int | None = None) -> None:
         super().__init__(max_steps)
-        self._walker_torso = self.agents[WALKER].torso
+        self._walker_com = self.data.subtree_com[self.agents[WALKER].torso]  # a view: follows the data
         self._com_before = 0.0
 
     def _walker_com_x(self) -> float:
-        return float(self.data.subtree_com[self._walker_torso, 0])
+        return float(self._walker_com[0])
 
     def _after_reset(self) -> None:
         self._com_before = self._walker_com_x()
@@ -53,7 +53,7 @@ class YouShallNotPass(HumanoidGame):
 
     def _observe(self, i: int, out: np.ndarray) -> None:
         k = self._base_block(i, out)
-        out[k:k + 24] = self.data.qpos[self.agents[1 - i].qpos]
+        out[k:k + 24] = self.views[1 - i].qpos
 
     def _judge(self) -> tuple[Outcome | None, str]:
         if self._walker_com_x() < WALKER_GOAL_X:
