@@ -43,6 +43,7 @@ from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from arcs.rowwise import matmul_rows
+from arcs.train.deferred import normalise_steps
 from arcs.victims.mlp import torch_linear_layers
 
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
@@ -293,14 +294,11 @@ class SnapshotPPO(PPO):
         normalised = np.empty_like(r.rewards)
         starts = np.empty_like(r.dones)
         new_obs, dones = obs_n[0], r.dones[0]
+        # the reward statistics of all T steps at once; the callbacks see the rollout's final ones
+        scaled = normalise_steps(vecnorm, r.rewards, r.dones) if vecnorm is not None else r.rewards
         for t in range(n_rollout_steps):
-            rewards = r.rewards[t].copy()
+            rewards = scaled[t].copy()
             dones = r.dones[t]
-            if vecnorm is not None:
-                if vecnorm.training:
-                    vecnorm._update_reward(rewards)
-                rewards = vecnorm.normalize_reward(rewards)
-                vecnorm.returns[dones] = 0
             new_obs, infos = obs_n[t + 1], r.infos[t]
             actions, clipped_actions = r.actions[t], all_clipped[t]
             values, log_probs = all_values[t], all_log_probs[t]

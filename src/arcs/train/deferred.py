@@ -4,8 +4,9 @@ A vector env whose rewards are computed elsewhere (generated code in the sandbox
 worker, :class:`~arcs.rewards.sandbox.vec.BatchedRewardVecEnv` with ``defer``)
 returns reward 0.0 at each step and hands the rollout's real rewards over in
 ``resolve()``.  :class:`RewardNormalize` is ``VecNormalize`` that leaves the reward
-statistics alone while rewards are deferred and replays them, step by step, when the
-rewards arrive; :class:`DeferredRewards` (first of the training callbacks) adds the
+statistics alone while rewards are deferred and replays them when the rewards arrive
+(:func:`normalise_steps`, which also serves every rollout's replay: a rollout's reward
+statistics in a few numpy calls, the bits of stepping them one by one); :class:`DeferredRewards` (first of the training callbacks) adds the
 normalised rewards to the rollout buffer, writes the episode records into the
 infos the other callbacks read, and recomputes returns and advantages.  The result
 is the training an immediate reward gives, to the bit.
@@ -56,19 +57,45 @@ class RewardNormalize(VecNormalize):
         ``step_wait`` would have at each step; deferring ends."""
         self.deferring = False
         self.returns = self._returns_at_start
-        out = np.empty(rewards.shape, dtype=np.float32)
-        for t in range(len(rewards)):
-            if self.training:
-                self._update_reward(rewards[t])
-            out[t] = self.normalize_reward(rewards[t])
-            self.returns[dones[t]] = 0
-        return out
+        return normalise_steps(self, rewards, dones)
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
         state.pop("_returns_at_start", None)
         state["deferring"] = False
         return state
+
+
+def normalise_steps(vecnorm: VecNormalize, rewards: np.ndarray, dones: np.ndarray) -> np.ndarray:
+    """The normalised rewards ``[T, n]`` (float32) of ``T`` steps of ``vecnorm``'s envs, with its
+    statistics and running returns left as ``T`` calls of ``step_wait`` leave them, to the bit.
+
+    Only the returns' recurrence runs step by step; the batch moments of every step are two numpy
+    calls over ``[T, n]`` (each row reduced as ``RunningMeanStd.update`` reduces one step), the
+    running moments are merged in order, and the rewards are scaled in one call.  While a
+    :class:`RewardNormalize` defers, the rewards pass unscaled and the statistics stay as they are."""
+    rewards = np.asarray(rewards)
+    T, n = rewards.shape
+    update = vecnorm.training and not getattr(vecnorm, "deferring", False)
+    returns = vecnorm.returns
+    seen = np.empty((T, n))
+    for t in range(T):
+        if update:
+            returns = returns * vecnorm.gamma + rewards[t]
+            seen[t] = returns
+        returns[dones[t]] = 0
+    vecnorm.returns = returns
+    rms, scale = vecnorm.ret_rms, np.empty((T, 1))
+    if update:
+        means, variances = np.mean(seen, axis=1), np.var(seen, axis=1)
+        for t in range(T):
+            rms.update_from_moments(means[t], variances[t], n)
+            scale[t] = np.sqrt(rms.var + vecnorm.epsilon)
+    else:
+        scale[:] = np.sqrt(rms.var + vecnorm.epsilon)
+    if getattr(vecnorm, "deferring", False) or not vecnorm.norm_reward:
+        return rewards.astype(np.float32)
+    return np.clip(rewards / scale, -vecnorm.clip_reward, vecnorm.clip_reward).astype(np.float32)
 
 
 def deferring(venv: VecEnv) -> bool:
