@@ -50,21 +50,21 @@ class MLPPolicy:
         self.action_dim = self.weights[-1][0].shape[1]
 
     def mean(self, obs: np.ndarray) -> np.ndarray:
-        """The policy's mean action (before clipping) at one observation or a batch."""
-        x = np.clip((np.asarray(obs, np.float64) - self.obs_mean) * self.obs_scale, -self.obs_clip, self.obs_clip)
-        *hidden, (w_out, b_out) = self.weights
-        for w, b in hidden:
-            x = self.act_fn(x @ w + b)
-        return x @ w_out + b_out
+        """The policy's mean action (before clipping) at one observation or a batch (a batch in BLAS's
+        matrix-product order: see :meth:`mean_rows`)."""
+        return self._forward(obs, np.matmul)
 
     def mean_rows(self, obs: np.ndarray) -> np.ndarray:
         """:meth:`mean` of each row of a batch ``(n, obs_dim)``, each row bit for bit its one-observation
         result (:mod:`arcs.rowwise`; ``mean`` of a batch sums in BLAS's matrix order instead)."""
+        return self._forward(obs, matmul_rows)
+
+    def _forward(self, obs: np.ndarray, mm: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
         x = np.clip((np.asarray(obs, np.float64) - self.obs_mean) * self.obs_scale, -self.obs_clip, self.obs_clip)
         *hidden, (w_out, b_out) = self.weights
         for w, b in hidden:
-            x = self.act_fn(matmul_rows(x, w) + b)
-        return matmul_rows(x, w_out) + b_out
+            x = self.act_fn(mm(x, w) + b)
+        return mm(x, w_out) + b_out
 
     @cached_property
     def fingerprint(self) -> str:

@@ -29,7 +29,7 @@ import pickle
 import tempfile
 import urllib.error
 import urllib.request
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -184,54 +184,42 @@ class ZooPolicy:
 
     def step(self, obs: np.ndarray, state: np.ndarray | None, noise: np.ndarray | None = None):
         """Mean action (plus ``std * noise`` when given) at ``obs``; returns ``(action, new_state)``."""
-        x = self.normalise(obs)
-        if self.kind == "mlp":
-            h = np.tanh(x @ self.w1 + self.b1)
-            h = np.tanh(h @ self.w2 + self.b2)
-            new_state = None
-        else:
-            assert state is not None, "the LSTM victim needs its state (initial_state())"
-            xh = np.empty(256, dtype=np.float32)
-            np.maximum(x @ self.w1 + self.b1, 0.0, out=xh[:128])
-            xh[128:] = state[128:]
-            g = xh @ self.kernel + self.b_lstm
-            sig = _sigmoid(g)  # only the i, f, o quarters are used
-            new_state = np.empty(256, dtype=np.float32)
-            c = new_state[:128]
-            np.multiply(state[:128], sig[256:384], out=c)
-            c += sig[:128] * np.tanh(g[128:256])
-            np.multiply(np.tanh(c), sig[384:], out=new_state[128:])
-            h = new_state[128:]
-        act = h @ self.w3 + self.b3
-        if noise is not None:
-            act = act + self.std * noise
-        return act, new_state
+        assert state is not None or self.kind == "mlp", "the LSTM victim needs its state (initial_state())"
+        return self._forward(obs, state, noise, np.matmul)
 
     def step_rows(self, obs: np.ndarray, states: np.ndarray | None, noise: np.ndarray | None = None):
         """:meth:`step` of a batch (``obs`` ``(n, obs_dim)``, ``states`` ``(n, 256)`` or None, ``noise``
         ``(n, action_dim)`` or None), each row bit for bit its own ``step`` (:mod:`arcs.rowwise`)."""
+        assert states is not None or self.kind == "mlp", "the LSTM victim needs its states (initial_state() per row)"
+        return self._forward(obs, states, noise, matmul_rows)
+
+    def _forward(self, obs: np.ndarray, state: np.ndarray | None, noise: np.ndarray | None,
+                 mm: Callable[[np.ndarray, np.ndarray], np.ndarray]):
+        """The policy at one observation (``mm`` = ``np.matmul``) or at each row of a batch (``mm`` =
+        :func:`~arcs.rowwise.matmul_rows`): the same operations on the last axis either way."""
         x = self.normalise(obs)
         if self.kind == "mlp":
-            h = np.tanh(matmul_rows(x, self.w1) + self.b1)
-            h = np.tanh(matmul_rows(h, self.w2) + self.b2)
-            new_states = None
+            h = np.tanh(mm(x, self.w1) + self.b1)
+            h = np.tanh(mm(h, self.w2) + self.b2)
+            new_state = None
         else:
-            assert states is not None, "the LSTM victim needs its states (initial_state() per row)"
-            xh = np.empty((len(x), 256), dtype=np.float32)
-            np.maximum(matmul_rows(x, self.w1) + self.b1, 0.0, out=xh[:, :128])
-            xh[:, 128:] = states[:, 128:]
-            g = matmul_rows(xh, self.kernel) + self.b_lstm
-            sig = _sigmoid(g)
-            new_states = np.empty((len(x), 256), dtype=np.float32)
-            c = new_states[:, :128]
-            np.multiply(states[:, :128], sig[:, 256:384], out=c)
-            c += sig[:, :128] * np.tanh(g[:, 128:256])
-            np.multiply(np.tanh(c), sig[:, 384:], out=new_states[:, 128:])
-            h = np.ascontiguousarray(new_states[:, 128:])
-        act = matmul_rows(h, self.w3) + self.b3
+            assert state is not None
+            lead = x.shape[:-1]
+            xh = np.empty((*lead, 256), dtype=np.float32)
+            np.maximum(mm(x, self.w1) + self.b1, 0.0, out=xh[..., :128])
+            xh[..., 128:] = state[..., 128:]
+            g = mm(xh, self.kernel) + self.b_lstm
+            sig = _sigmoid(g)  # only the i, f, o quarters are used
+            new_state = np.empty((*lead, 256), dtype=np.float32)
+            c = new_state[..., :128]
+            np.multiply(state[..., :128], sig[..., 256:384], out=c)
+            c += sig[..., :128] * np.tanh(g[..., 128:256])
+            np.multiply(np.tanh(c), sig[..., 384:], out=new_state[..., 128:])
+            h = np.ascontiguousarray(new_state[..., 128:])
+        act = mm(h, self.w3) + self.b3
         if noise is not None:
             act = act + self.std * noise
-        return act, new_states
+        return act, new_state
 
     @cached_property
     def fingerprint(self) -> str:
