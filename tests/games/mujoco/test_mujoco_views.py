@@ -47,7 +47,7 @@ def test_views_follow_the_data_and_blocks_match_a_fresh_read(name):
                 assert k == (24 if full else 22) + 2 * 23 + 22 * N_AGENT_BODIES
                 assert np.array_equal(out[:k], _fresh_block(game, i, full))
     # a fresh MjData object is never swapped in behind the views' back
-    assert game.views[0].qpos.base is not None
+    assert all(np.shares_memory(v.qpos, game.data.qpos) for v in game.views)
 
 
 def test_sumo_contact_check_matches_the_contact_list():

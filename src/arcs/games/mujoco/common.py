@@ -76,9 +76,10 @@ class AgentViews:
         self.cfrc_ext = data.cfrc_ext[ag.bodies].reshape(-1)
         self.ctrl = data.ctrl[ag.ctrl]
         self.torso_xmat = data.xmat[ag.torso]
-        for name, view in vars(self).items():  # a copy here would freeze the block at its reset value
-            if view.base is None:  # pragma: no cover - guards the bindings' layout
-                raise RuntimeError(f"MjData.{name} of {ag.torso}: not a view")
+        for name, view in vars(self).items():  # a copy would freeze the block at its first value
+            field = {"qpos_no_xy": "qpos", "torso_xmat": "xmat"}.get(name, name)
+            if not np.shares_memory(view, getattr(data, field)):  # pragma: no cover - guards the bindings
+                raise RuntimeError(f"MjData.{field} is not handed out as a view of the data")
 
 
 class HumanoidGame:
