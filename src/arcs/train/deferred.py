@@ -6,8 +6,9 @@ returns reward 0.0 at each step and hands the rollout's real rewards over in
 ``resolve()``.  :class:`RewardNormalize` is ``VecNormalize`` that leaves the reward
 statistics alone while rewards are deferred and replays them when the rewards arrive
 (:func:`normalise_steps`, which also serves every rollout's replay: a rollout's reward
-statistics in a few numpy calls, the bits of stepping them one by one); :class:`DeferredRewards` (first of the training callbacks) adds the
-normalised rewards to the rollout buffer, writes the episode records into the
+statistics in a few numpy calls, the bits of stepping them one by one);
+:class:`DeferredRewards` (first of the training callbacks) adds the normalised rewards to
+the rollout buffer, writes the episode records into the
 infos the other callbacks read, and recomputes returns and advantages.  The result
 is the training an immediate reward gives, to the bit.
 """
@@ -76,25 +77,26 @@ def normalise_steps(vecnorm: VecNormalize, rewards: np.ndarray, dones: np.ndarra
     :class:`RewardNormalize` defers, the rewards pass unscaled and the statistics stay as they are."""
     rewards = np.asarray(rewards)
     T, n = rewards.shape
-    update = vecnorm.training and not getattr(vecnorm, "deferring", False)
+    deferred = bool(getattr(vecnorm, "deferring", False))
+    update = vecnorm.training and not deferred
     returns = vecnorm.returns
-    seen = np.empty((T, n))
+    seen = np.empty((T, n)) if update else None
     for t in range(T):
-        if update:
+        if seen is not None:
             returns = returns * vecnorm.gamma + rewards[t]
             seen[t] = returns
         returns[dones[t]] = 0
     vecnorm.returns = returns
-    rms, scale = vecnorm.ret_rms, np.empty((T, 1))
-    if update:
-        means, variances = np.mean(seen, axis=1), np.var(seen, axis=1)
+    rms = vecnorm.ret_rms
+    variances = np.full(T, rms.var, dtype=np.float64)  # the statistics each step is scaled with
+    if seen is not None:
+        batch_means, batch_vars = np.mean(seen, axis=1), np.var(seen, axis=1)
         for t in range(T):
-            rms.update_from_moments(means[t], variances[t], n)
-            scale[t] = np.sqrt(rms.var + vecnorm.epsilon)
-    else:
-        scale[:] = np.sqrt(rms.var + vecnorm.epsilon)
-    if getattr(vecnorm, "deferring", False) or not vecnorm.norm_reward:
+            rms.update_from_moments(batch_means[t], batch_vars[t], n)
+            variances[t] = rms.var
+    if deferred or not vecnorm.norm_reward:
         return rewards.astype(np.float32)
+    scale = np.sqrt(variances + vecnorm.epsilon)[:, None]
     return np.clip(rewards / scale, -vecnorm.clip_reward, vecnorm.clip_reward).astype(np.float32)
 
 

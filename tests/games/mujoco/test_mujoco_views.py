@@ -20,21 +20,26 @@ def _fresh_block(game, i: int, full_qpos: bool) -> np.ndarray:
                            d.qfrc_actuator[ag.qvel], cfrc])
 
 
-def _episodes(game, steps: int, seed: int):
+def _steps(game, steps: int, seed: int, reset: bool = True):
+    """Random-action steps from a fresh episode (``reset``) or from the game's state as it is; a finished
+    episode is followed by a new one with ``reset``, and ends the steps without."""
     rng = np.random.default_rng(seed)
-    game.reset(seed=seed)
+    if reset:
+        game.reset(seed=seed)
     for _ in range(steps):
         a = rng.uniform(-0.4, 0.4, (2, 17)).astype(np.float32)
-        r = game.step(a[0], a[1])
-        yield r
-        if r.done:
+        done = game.step(a[0], a[1]).done
+        if done and not reset:
+            return
+        yield
+        if done:
             game.reset(seed=int(rng.integers(1 << 30)))
 
 
 @pytest.mark.parametrize("name", GAMES)
 def test_views_follow_the_data_and_blocks_match_a_fresh_read(name):
     game = make_game(name)
-    for _ in _episodes(game, 120, seed=4):
+    for _ in _steps(game, 120, seed=4):
         for i, ag in enumerate(game.agents):
             v = game.views[i]
             assert np.array_equal(v.qpos, game.data.qpos[ag.qpos])
@@ -60,7 +65,7 @@ def test_sumo_contact_check_matches_the_contact_list():
         ox = game.views[0].qpos[0]
         game.data.qpos[game.agents[1].qpos.start] = ox + 0.5  # close enough to touch within a few steps
         mujoco.mj_forward(game.model, game.data)
-        for _ in _episodes_from_here(game, 60, seed):
+        for _ in _steps(game, 60, seed, reset=False):
             c = game.data.contact
             g = c.geom
             expected = bool((game._cross[g[:, 0], g[:, 1]] & (c.dist < 0)).any()) if game.data.ncon else False
@@ -68,11 +73,3 @@ def test_sumo_contact_check_matches_the_contact_list():
             seen[expected] += 1
     assert seen[True] > 0 and seen[False] > 0
 
-
-def _episodes_from_here(game, steps: int, seed: int):
-    rng = np.random.default_rng(seed)
-    for _ in range(steps):
-        a = rng.uniform(-0.4, 0.4, (2, 17)).astype(np.float32)
-        if game.step(a[0], a[1]).done:
-            return
-        yield
