@@ -10,6 +10,13 @@ itself.  The result is exported to a small numpy ``.npz`` (see
 the zero and random attackers in the file's metadata.
 
     python scripts/train_builtin_victims.py --game sumo2d --steps 3000000 --seed 0
+
+Variants of the sumo victim go beside it under their own name, ``builtin:NAME``; the one
+``docs/results.md`` measures the critical-state pipeline on (a victim that charges: a larger
+weight on closing the gap, a larger timeout penalty, a shorter training):
+
+    python scripts/train_builtin_victims.py --game sumo2d --steps 500000 --seed 0 \
+        --name sumo2d-rush500k --gap-weight 2.0 --tie-penalty 10
 """
 
 from __future__ import annotations
@@ -38,7 +45,8 @@ from arcs.victims.mlp import MLPPolicy, export_sb3_policy
 class VictimSideEnv(gym.Env):
     """The game seen from the victim's seat, against an opponent drawn per episode."""
 
-    def __init__(self, game_name: str, opponents: dict, weights: dict, seed: int) -> None:
+    def __init__(self, game_name: str, opponents: dict, weights: dict, seed: int,
+                 shaping: float = 1.0, tie_penalty: float = 5.0, gap_weight: float = 0.5) -> None:
         self.game = make_game(game_name)
         self.opponents = opponents
         self.names = list(opponents)
@@ -50,8 +58,9 @@ class VictimSideEnv(gym.Env):
         self._opp_obs = None
         self._opponent = None
         # Training-only shaping (not the game's reward): push the opponent outwards, avoid timeouts.
-        self.shaping = 1.0 if game_name == "sumo2d" else 0.0
-        self.tie_penalty = 5.0 if game_name == "sumo2d" else 0.0
+        self.shaping = shaping if game_name == "sumo2d" else 0.0
+        self.tie_penalty = tie_penalty if game_name == "sumo2d" else 0.0
+        self.gap_weight = gap_weight
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -80,7 +89,7 @@ class VictimSideEnv(gym.Env):
         w, g = self.game.world, self.game
         opp, own = w.pos[g.attacker], w.pos[g.victim]
         gap = float(np.sqrt((opp - own) @ (opp - own)))
-        return 3.0 * float(np.sqrt(opp @ opp)) / g.radius - 0.5 * gap
+        return 3.0 * float(np.sqrt(opp @ opp)) / g.radius - self.gap_weight * gap
 
 
 class Snapshot:
@@ -128,7 +137,14 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3_000_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None, help="output .npz (default: the package's data folder)")
+    ap.add_argument("--name", default=None,
+                    help="the victim's name in the package's data folder, builtin:NAME (default: the game's name)")
     ap.add_argument("--eval-episodes", type=int, default=500)
+    ap.add_argument("--shaping", type=float, default=1.0,
+                    help="sumo2d: weight of the training-only potential (opponent outwards, players close)")
+    ap.add_argument("--gap-weight", type=float, default=0.5,
+                    help="sumo2d: weight of the gap between the players inside that potential")
+    ap.add_argument("--tie-penalty", type=float, default=5.0, help="sumo2d: penalty for a timeout")
     args = ap.parse_args()
     torch.set_num_threads(1)
 
@@ -140,7 +156,8 @@ def main() -> None:
     if args.game == "sumo2d":
         opponents["self"] = snapshot
         weights["self"] = 1.0
-    venv = DummyVecEnv([lambda i=i: VictimSideEnv(args.game, opponents, weights, args.seed * 100 + i)
+    venv = DummyVecEnv([lambda i=i: VictimSideEnv(args.game, opponents, weights, args.seed * 100 + i,
+                                                  args.shaping, args.tie_penalty, args.gap_weight)
                         for i in range(8)])
     venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=0.99)
     model = PPO("MlpPolicy", venv, learning_rate=3e-4, n_steps=1024, batch_size=512, n_epochs=4,
@@ -151,22 +168,24 @@ def main() -> None:
     elapsed = time.time() - t0
 
     policy = export_sb3_policy(model, venv, {})
-    out = args.out or builtin_dir() / f"{args.game}.npz"
+    name = args.name or args.game
+    out = args.out or builtin_dir() / f"{name}.npz"
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".tmp.npz")
     policy.save(tmp)
 
     # Measure the exported victim exactly as arcs will load it: win rate against reference attackers.
-    spec = EnvSpec(args.game, victim=f"builtin:{args.game}" if args.out is None else None, reward="game")
+    spec = EnvSpec(args.game, victim=f"builtin:{name}" if args.out is None else None, reward="game")
     measured = {}
     if args.out is None:
         tmp.replace(out)
-        for name, make in (("zero", zero_policy), ("random", random_policy)):
+        for ref, make in (("zero", zero_policy), ("random", random_policy)):
             r = evaluate(spec, make(spec), episodes=args.eval_episodes, seed=123_456)
-            measured[name] = {"victim_win_rate": r.victim_wins / r.episodes, "tie_rate": r.ties / r.episodes,
+            measured[ref] = {"victim_win_rate": r.victim_wins / r.episodes, "tie_rate": r.ties / r.episodes,
                               "attacker_win_rate": r.attacker_wins / r.episodes, "episodes": r.episodes}
     meta = {"game": args.game, "steps": args.steps, "seed": args.seed, "train_seconds": round(elapsed),
-            "opponents": sorted(opponents), "algorithm": "PPO (stable-baselines3), MLP 64-64 tanh",
+            "opponents": sorted(opponents), "shaping": args.shaping, "gap_weight": args.gap_weight,
+            "tie_penalty": args.tie_penalty, "algorithm": "PPO (stable-baselines3), MLP 64-64 tanh",
             "measured_against": measured}
     policy.meta = meta
     policy.save(out if args.out is None else tmp)
