@@ -3,7 +3,7 @@ import pytest
 
 from arcs.errors import ArcsError, UnknownNameError
 from arcs.games import make_game
-from arcs.victims import builtin_names, load_victim
+from arcs.victims import builtin_dir, builtin_names, load_victim
 from arcs.victims.mlp import MLPPolicy, export_sb3_policy
 
 
@@ -34,6 +34,16 @@ def test_builtin_victims_are_shipped_and_load(game):
     assert np.array_equal(v.query(obs), v.act(obs))  # deterministic by default
     meta = v.policy.meta
     assert meta["game"] == game and meta["measured_against"]["zero"]["victim_win_rate"] >= 0.9
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_every_shipped_victim_loads_for_its_game_and_is_competent(name):
+    """Each file in the package's data folder (variants such as ``sumo2d-rush500k`` included) names
+    its game, loads for it, and records a win rate of at least 0.9 against the zero attacker."""
+    meta = MLPPolicy.load(builtin_dir() / f"{name}.npz").meta
+    victim = load_victim(f"builtin:{name}", make_game(meta["game"]))
+    assert victim.name == f"builtin:{name}"
+    assert meta["measured_against"]["zero"]["victim_win_rate"] >= 0.9
 
 
 def test_default_victim_is_used_when_none_given():
