@@ -27,6 +27,36 @@ def mask_lines(mask: dict[str, Any]) -> list[str]:
             f"updates' training episodes {mask.get('final_failure_rate', float('nan')):.3f}."]
 
 
+def _compare(a: dict[str, float], b: dict[str, float]) -> str:
+    """How failure rate ``a`` stands to ``b``: 'above' / 'below' (non-overlapping intervals),
+    'above (overlapping)' / 'below (overlapping)' on the point estimates, or 'level'."""
+    if a["low"] > b["high"]:
+        return "above"
+    if a["high"] < b["low"]:
+        return "below"
+    if a["value"] == b["value"]:
+        return "level"
+    return ("above" if a["value"] > b["value"] else "below") + " (overlapping)"
+
+
+def reading(table: dict[str, Any]) -> str:
+    """The validation in words: does a random victim action hurt the victim, and do the mask's states.
+
+    Random perturbation *below* none means the attacker wins through the victim's own reactions,
+    which random actions interrupt: there are few states where a random action dooms the victim,
+    the states CS fine-tuning pays the attacker to reach (docs/results.md)."""
+    none, rnd, crit = (table[k]["victim_failure_rate"] for k in ("none", "random", "critical"))
+    r, c = _compare(rnd, none), _compare(crit, none)
+    text = f"Against no perturbation, random perturbation is {r} and the mask's is {c}."
+    if r.startswith("below") and not c.startswith("above"):
+        text += (" Random victim actions rescue the victim more often than they doom it, and the mask finds no "
+                 "states where they doom it more: against this attacker the victim shows no weak moments for "
+                 "critical-state fine-tuning to steer towards.")
+    elif c == "above":
+        text += " The mask finds weak moments: perturbing the states it picks makes the victim fail more."
+    return text
+
+
 def validation_lines(table: dict[str, Any], against: str, dose_png: str | None = None) -> list[str]:
     """The none / random / critical table, the verdict, and the dose-response table."""
     lines = [f"Victim failure rate against {against}, {table['none']['episodes']} episodes per condition on the "
@@ -36,7 +66,7 @@ def validation_lines(table: dict[str, Any], against: str, dose_png: str | None =
     for k in ("none", "random", "critical"):
         lines.append(f"| {k} | {_iv(table[k]['victim_failure_rate'])} | {table[k]['mean_perturbed_steps']:.1f} |")
     verdict = "yes" if table["critical_beats_random"] else "no"
-    lines += ["", f"Critical beats random (non-overlapping 95% intervals): **{verdict}**."]
+    lines += ["", f"Critical beats random (non-overlapping 95% intervals): **{verdict}**. {reading(table)}"]
     rows = table.get("dose_response") or []
     if rows:
         lines += ["", "Dose-response (critical: the states pi_M ranks highest, up to n per episode; random: the same "
