@@ -35,3 +35,10 @@ def test_the_reading_follows_the_verdict_in_the_report_lines():
     lines = validation_lines(_table(0.57, 0.41, 0.50), "the pre-trained attacker")
     verdict = next(line for line in lines if line.startswith("Critical beats random"))
     assert "**no**" in verdict and "no weak moments" in verdict
+
+
+def test_a_rescue_mask_below_none_reads_as_finding_the_victims_losing_actions():
+    text = reading(_table(0.57, 0.41, 0.30), objective="rescue")
+    assert "the mask's is below." in text and "own action is what loses" in text
+    assert "weak moments" not in text
+    assert "own action" not in reading(_table(0.57, 0.41, 0.55), objective="rescue")

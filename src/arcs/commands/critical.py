@@ -35,6 +35,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                                                         "applies (default 30)")
     c.add_argument("--dense-reward", action="store_true", help="add the victim's dense game reward to the "
                                                                "mask's objective (default: its outcome only)")
+    c.add_argument("--objective", default="failure",  # checked by MaskSettings.validate
+                   help="what the mask is trained for: make the victim fail (failure, the paper's; default) or "
+                        "win (rescue: its states are where the victim's own action is what loses)")
     c.add_argument("--episodes", type=positive, default=200, help="validation episodes per condition")
     c.add_argument("--no-doses", action="store_true", help="skip the dose-response table")
     c.add_argument("--seed", type=int, default=0)
@@ -63,7 +66,7 @@ def cmd_critical(args: argparse.Namespace) -> int:
     apply_ppo_flags(args, cfg)
     apply_game_flags(args, cfg)
     check_config(cfg, method=False)
-    settings = MaskSettings(dense_reward=args.dense_reward)
+    settings = MaskSettings(dense_reward=args.dense_reward, objective=args.objective)
     if args.n_steps is not None:  # the mask's own rollout length per env (its default: 256)
         settings.n_steps = args.n_steps
     if args.updates is not None:

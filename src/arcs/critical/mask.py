@@ -51,11 +51,13 @@ class MaskEnv(gym.Env):
     """The mask agent's world: it sees the victim's observation and decides 1 (act) or 0 (perturb)."""
 
     def __init__(self, spec: EnvSpec, attacker: SingleAttacker, include_dense: bool = False,
-                 seed: int | None = None) -> None:
+                 seed: int | None = None, objective: str = "failure") -> None:
         self.game = spec.make_game()
         self.victim = load_victim(spec.victim, self.game, stochastic=spec.victim_stochastic, seed=seed)
         self.attacker = attacker
         self.include_dense = include_dense
+        # the mask's reward is the victim's return with this sign: -1 makes it fail (the paper's), +1 win
+        self.sign = 1.0 if objective == "rescue" else -1.0
         self.observation_space = self.game.victim_observation_space
         self.action_space = gym.spaces.Discrete(2)
         self.step_cost = 0.0
@@ -90,7 +92,7 @@ class MaskEnv(gym.Env):
         if res.done:
             victim_r += VICTIM_OUTCOME_VALUE[res.outcome]
         self._ret += victim_r
-        reward = -victim_r - (self.step_cost if perturb else 0.0)
+        reward = self.sign * victim_r - (self.step_cost if perturb else 0.0)
         info: dict[str, Any] = {}
         if res.done:
             info = {"n_perturbed": self._n, "victim_return": self._ret, "outcome": res.outcome.value,
@@ -164,6 +166,7 @@ class MaskTrainResult:
     rows: list[dict[str, float]] = field(default_factory=list)
 
     stopped: str = ""  # why training stopped: "converged", "saturated" or "budget"
+    objective: str = "failure"  # what the mask was trained for (MaskSettings.objective)
 
     def final_mean_n(self, last: int = 3) -> float:
         rows = [r for r in self.rows if r.get("episodes")]
@@ -182,6 +185,7 @@ class MaskTrainResult:
         d = self.duals
         return {"c1": d.c1, "c2": d.c2, "d1": d.d1, "d2": d.d2, "nu1": d.nu1, "nu2": d.nu2,
                 "normalised": d.normalised, "nu_max": d.nu_max, "updates": self.updates, "stopped": self.stopped,
+                "objective": self.objective,
                 "final_mean_n": self.final_mean_n(), "final_failure_rate": self.final_failure_rate()}
 
 
@@ -258,6 +262,8 @@ class _Convergence:
         if len(rows) < s.window or not done:
             return ""
         rate = float(np.mean([r["victim_failure_rate"] for r in done]))
+        if s.objective == "rescue":  # what this mask maximises: the victim not failing
+            rate = 1.0 - rate
         n = float(np.mean([r["mean_n"] for r in done]))
         if rate > self.best + s.tolerance:
             self.best, self.best_at = rate, len(rows)
@@ -289,8 +295,8 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, duals: DualState, ppo: P
     game = spec.make_game()
     expected_len = float(game.max_steps)
     mppo = settings.ppo(ppo)
-    envs = DummyVecEnv([functools.partial(MaskEnv, spec, attacker, settings.dense_reward, seed=seed * 1000 + i)
-                        for i in range(mppo.n_envs)])
+    envs = DummyVecEnv([functools.partial(MaskEnv, spec, attacker, settings.dense_reward, seed=seed * 1000 + i,
+                                          objective=settings.objective) for i in range(mppo.n_envs)])
     venv = normalise(envs, mppo)  # the attacker's PPO settings, normalisation included
     if previous is None:
         # stable-baselines3's own rollout loop: the mask's validated results (docs/results.md) were
@@ -326,4 +332,5 @@ def train_mask(spec: EnvSpec, attacker: SingleAttacker, duals: DualState, ppo: P
     model.learn(total_timesteps=budget * per_update, callback=CallbackList([cb, bar]) if bar else cb,
                 reset_num_timesteps=previous is None)
     rows = (previous.rows if previous is not None else []) + cb.rows
-    return MaskTrainResult(MaskPolicy(model, venv.obs_rms), duals, rows, stopped=cb.stopped)
+    return MaskTrainResult(MaskPolicy(model, venv.obs_rms), duals, rows, stopped=cb.stopped,
+                           objective=settings.objective)

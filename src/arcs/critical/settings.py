@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 from arcs.config import PPOConfig
 
+MASK_OBJECTIVES = ("failure", "rescue")
+
 
 @dataclass
 class MaskSettings:
@@ -39,6 +41,11 @@ class MaskSettings:
     gamma: float = 1.0
     gae_lambda: float = 1.0
     dense_reward: bool = False  # add the victim's dense game reward to its outcome
+    # "failure" (the paper's): pi_M is trained to make the victim fail, so its states are those where a
+    # random victim action dooms it.  "rescue" (ours): trained to make the victim win, so its states are
+    # those where a random action saves it, i.e. where the victim's own action is what loses (on sumo2d
+    # random actions rescue the victim far more often than they doom it, docs/results.md).
+    objective: str = "failure"
     normalised_penalty: bool = True  # Theorem 2 on N / C1 (see arcs.critical.lagrangian)
     nu_max: float | None = 1.0
 
@@ -56,3 +63,5 @@ class MaskSettings:
                 raise ArcsError(f"mask {name} must be at least 1, got {getattr(self, name)}")
         if self.min_updates > self.updates:
             raise ArcsError(f"mask min_updates ({self.min_updates}) exceeds updates ({self.updates})")
+        if self.objective not in MASK_OBJECTIVES:
+            raise ArcsError(f"mask objective must be one of {', '.join(MASK_OBJECTIVES)}, got {self.objective!r}")

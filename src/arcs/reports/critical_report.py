@@ -20,7 +20,10 @@ def mask_lines(mask: dict[str, Any]) -> list[str]:
     n = mask.get("final_mean_n")
     n_text = f"{n:.1f}" if isinstance(n, float) and n == n else "n/a"
     scale = f"in units of C1, duals bounded by {mask.get('nu_max')}" if mask.get("normalised") else "in raw units"
-    return [f"Mask bounds C2 = {mask['c2']}, C1 = {mask['c1']} perturbed steps per episode (d1 = {mask['d1']}, "
+    objective = "" if mask.get("objective", "failure") == "failure" else \
+        ("Objective: rescue (pi_M trained to make the victim *win*: its states are those where a random victim "
+         "action saves the victim, so there the mask's perturbation should lower the failure rate). ")
+    return [f"{objective}Mask bounds C2 = {mask['c2']}, C1 = {mask['c1']} perturbed steps per episode (d1 = {mask['d1']}, "
             f"d2 = {mask['d2']}, penalty {scale}). "
             f"{mask.get('updates', '?')} PPO updates ({mask.get('stopped', '?')}); final mean N = {n_text}, "
             f"\u03bd1 = {mask['nu1']:.3f}, \u03bd2 = {mask['nu2']:.3f}; victim failure rate over the last "
@@ -39,7 +42,7 @@ def _compare(a: dict[str, float], b: dict[str, float]) -> str:
     return ("above" if a["value"] > b["value"] else "below") + " (overlapping)"
 
 
-def reading(table: dict[str, Any]) -> str:
+def reading(table: dict[str, Any], objective: str = "failure") -> str:
     """The validation in words: does a random victim action hurt the victim, and do the mask's states.
 
     Random perturbation *below* none means the attacker wins through the victim's own reactions,
@@ -48,6 +51,11 @@ def reading(table: dict[str, Any]) -> str:
     none, rnd, crit = (table[k]["victim_failure_rate"] for k in ("none", "random", "critical"))
     r, c = _compare(rnd, none), _compare(crit, none)
     text = f"Against no perturbation, random perturbation is {r} and the mask's is {c}."
+    if objective == "rescue":
+        if c == "below":
+            text += (" The rescue mask finds the states where the victim's own action is what loses: perturbing "
+                     "them makes it fail less.")
+        return text
     if r.startswith("below") and not c.startswith("above"):
         text += (" Random victim actions rescue the victim more often than they doom it, and the mask finds no "
                  "states where they doom it more: against this attacker the victim shows no weak moments for "
@@ -57,8 +65,10 @@ def reading(table: dict[str, Any]) -> str:
     return text
 
 
-def validation_lines(table: dict[str, Any], against: str, dose_png: str | None = None) -> list[str]:
-    """The none / random / critical table, the verdict, and the dose-response table."""
+def validation_lines(table: dict[str, Any], against: str, dose_png: str | None = None,
+                     objective: str = "failure") -> list[str]:
+    """The none / random / critical table, the verdict and its reading (for a mask of ``objective``),
+    and the dose-response table."""
     lines = [f"Victim failure rate against {against}, {table['none']['episodes']} episodes per condition on the "
              "same seeds (random: the critical episode's count of perturbed steps, per episode, at uniformly "
              "random steps):", "",
@@ -66,7 +76,7 @@ def validation_lines(table: dict[str, Any], against: str, dose_png: str | None =
     for k in ("none", "random", "critical"):
         lines.append(f"| {k} | {_iv(table[k]['victim_failure_rate'])} | {table[k]['mean_perturbed_steps']:.1f} |")
     verdict = "yes" if table["critical_beats_random"] else "no"
-    lines += ["", f"Critical beats random (non-overlapping 95% intervals): **{verdict}**. {reading(table)}"]
+    lines += ["", f"Critical beats random (non-overlapping 95% intervals): **{verdict}**. {reading(table, objective)}"]
     rows = table.get("dose_response") or []
     if rows:
         lines += ["", "Dose-response (critical: the states pi_M ranks highest, up to n per episode; random: the same "
@@ -88,7 +98,8 @@ def write_critical_report(folder: Path, summary: dict[str, Any]) -> Path:
              f"Victim: `{summary['victim']}`. Seed {summary['seed']}.", "", "## The mask", "",
              *mask_lines(summary["mask"]), "", "![mask training](mask_training.png)", "",
              "## Perturbation validation", "",
-             *validation_lines(summary["validation"], summary["attacker"], "dose_response.png")]
+             *validation_lines(summary["validation"], summary["attacker"], "dose_response.png",
+                               summary["mask"].get("objective", "failure"))]
     path = folder / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path

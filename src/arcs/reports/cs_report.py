@@ -47,7 +47,8 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
     lines += ["## Critical states", "", "### The mask against the pre-trained attacker", "",
               *mask_lines(summary["mask"]), "", "![mask training](mask_training.png)", "",
               *validation_lines(summary["perturbation_validation_pre"], f"the pre-trained attacker "
-                                f"({summary['labels']['pre']})"), ""]
+                                f"({summary['labels']['pre']})", None, summary["mask"].get("objective", "failure")),
+              ""]
     final = summary["mask_final"]
     lines += ["### Fine-tuning and the final mask", "",
               f"{summary['refit_schedule']}; re-fits run: {summary['refits']} (the last against the final "
@@ -73,7 +74,7 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
                   f"{a['policy_loss']:.4f} (constant {a['policy_baseline']:.4f}).", ""]
     pv = summary["perturbation_validation"]
     lines += [*validation_lines(pv, f"the final attacker ({summary['labels']['cs']}), with the mask re-fitted "
-                                f"against it", "dose_response.png"), "",
+                                f"against it", "dose_response.png", final.get("objective", "failure")), "",
               "The \"none\" row replays the final attacker's own evaluation episodes (same seeds), so it matches "
               f"its success rate above ({summary['results'][summary['labels']['cs']]['success_rate']['value']:.3f}) "
               "up to the float rounding of the exported policy.", ""]

@@ -165,13 +165,15 @@ def pretrain(run: CSRun) -> Pretrained:
 
 def _save_mask(res: MaskTrainResult, folder: Path, stem: str) -> None:
     res.policy.save(str(folder / stem))
-    write_json(folder / f"{stem}_duals.json", {**res.duals.to_dict(), "rows": res.rows, "stopped": res.stopped})
+    write_json(folder / f"{stem}_duals.json", {**res.duals.to_dict(), "rows": res.rows, "stopped": res.stopped,
+                                                   "objective": res.objective})
 
 
 def _load_mask(folder: Path, stem: str) -> MaskTrainResult:
     saved = read_json(folder / f"{stem}_duals.json")
     duals = DualState.from_dict(saved)
-    return MaskTrainResult(MaskPolicy.load(str(folder / stem)), duals, list(saved["rows"]), saved["stopped"])
+    return MaskTrainResult(MaskPolicy.load(str(folder / stem)), duals, list(saved["rows"]), saved["stopped"],
+                           saved.get("objective", "failure"))  # run folders of earlier versions: the paper's
 
 
 def train_initial_mask(run: CSRun, pre: Pretrained) -> InitialMask:

@@ -38,6 +38,7 @@ class CSSettings(MethodSettings):
     mask_refit_updates: int = 20
     mask_n_steps: int = 256
     mask_dense_reward: bool = False
+    mask_objective: str = "failure"  # failure (the paper's) | rescue (see arcs.critical.settings.MaskSettings)
     mask_normalised_penalty: bool = True
     mask_nu_max: float | None = 1.0
     warm_start_epochs: int = 30  # P~ and pi~_O on the pre-training rollouts before fine-tuning (0: none)
@@ -61,7 +62,7 @@ class CSSettings(MethodSettings):
         return MaskSettings(updates=self.mask_updates, min_updates=min(self.mask_min_updates, self.mask_updates),
                             refit_updates=self.mask_refit_updates, n_steps=self.mask_n_steps,
                             dense_reward=self.mask_dense_reward, normalised_penalty=self.mask_normalised_penalty,
-                            nu_max=self.mask_nu_max)
+                            nu_max=self.mask_nu_max, objective=self.mask_objective)
 
     def schedule(self, ppo: PPOConfig) -> RefitSchedule:
         """How many attacker updates fine-tuning has, K, and how many re-fits that gives."""
