@@ -15,12 +15,17 @@ def _iv(iv: dict[str, float]) -> str:
     return str(Interval.from_dict(iv))
 
 
+def mask_objective(mask: dict[str, Any]) -> str:
+    """What a mask summary's mask was trained for (summaries written before the setting: the paper's)."""
+    return str(mask.get("objective", "failure"))
+
+
 def mask_lines(mask: dict[str, Any]) -> list[str]:
     """One paragraph on a trained mask: bounds, updates, stop reason, final N and duals."""
     n = mask.get("final_mean_n")
     n_text = f"{n:.1f}" if isinstance(n, float) and n == n else "n/a"
     scale = f"in units of C1, duals bounded by {mask.get('nu_max')}" if mask.get("normalised") else "in raw units"
-    objective = "" if mask.get("objective", "failure") == "failure" else \
+    objective = "" if mask_objective(mask) == "failure" else \
         ("Objective: rescue (pi_M trained to make the victim *win*: its states are those where a random victim "
          "action saves the victim, so there the mask's perturbation should lower the failure rate). ")
     return [f"{objective}Mask bounds C2 = {mask['c2']}, C1 = {mask['c1']} perturbed steps per episode (d1 = {mask['d1']}, "
@@ -99,7 +104,7 @@ def write_critical_report(folder: Path, summary: dict[str, Any]) -> Path:
              *mask_lines(summary["mask"]), "", "![mask training](mask_training.png)", "",
              "## Perturbation validation", "",
              *validation_lines(summary["validation"], summary["attacker"], "dose_response.png",
-                               summary["mask"].get("objective", "failure"))]
+                               mask_objective(summary["mask"]))]
     path = folder / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from arcs.evaluation.stats import Interval
-from arcs.reports.critical_report import mask_lines, validation_lines
+from arcs.reports.critical_report import mask_lines, mask_objective, validation_lines
 from arcs.reports.plots import plot_dose_response, plot_learning_curves, plot_mask
 from arcs.runs.folder import RunFolder
 
@@ -47,7 +47,7 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
     lines += ["## Critical states", "", "### The mask against the pre-trained attacker", "",
               *mask_lines(summary["mask"]), "", "![mask training](mask_training.png)", "",
               *validation_lines(summary["perturbation_validation_pre"], f"the pre-trained attacker "
-                                f"({summary['labels']['pre']})", None, summary["mask"].get("objective", "failure")),
+                                f"({summary['labels']['pre']})", None, mask_objective(summary["mask"])),
               ""]
     final = summary["mask_final"]
     lines += ["### Fine-tuning and the final mask", "",
@@ -74,7 +74,7 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
                   f"{a['policy_loss']:.4f} (constant {a['policy_baseline']:.4f}).", ""]
     pv = summary["perturbation_validation"]
     lines += [*validation_lines(pv, f"the final attacker ({summary['labels']['cs']}), with the mask re-fitted "
-                                f"against it", "dose_response.png", final.get("objective", "failure")), "",
+                                f"against it", "dose_response.png", mask_objective(final)), "",
               "The \"none\" row replays the final attacker's own evaluation episodes (same seeds), so it matches "
               f"its success rate above ({summary['results'][summary['labels']['cs']]['success_rate']['value']:.3f}) "
               "up to the float rounding of the exported policy.", ""]
