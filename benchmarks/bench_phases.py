@@ -2,8 +2,8 @@
 
 For each game, one training with the default settings (PPO of the paper, 8 envs in one shard per
 usable core, shard 0 in this process), the game's Baseline1 reward, its physics recorded
-(:mod:`physics_log`).  Timers around the phases of each rollout (this process's shard
-collecting, the wait for the other shards, the replay into the rollout buffer, PPO's update) and
+(:mod:`physics_log`).  Timers around the phases of each rollout (collecting, and
+within it this process's shard at work, the replay into the rollout buffer, PPO's update) and
 the whole call; then the physics of this process's own envs replayed alone on one core.  It
 prints, per env step of this process's shard, what collecting cost and what the simulator alone
 costs for the same steps, so
@@ -39,9 +39,10 @@ MUJOCO = ("you-shall-not-pass", "kick-and-defend", "sumo-humans")
 
 def timed_run(game: str, steps: int, log_dir: Path) -> tuple[float, dict[str, float], int]:
     """(wall seconds, seconds per phase, env steps of this process's shard) of one training."""
+    from physics_log import recording_spec
+
     from arcs.config import PPOConfig
     from arcs.train import collector, shards
-    from arcs.train.attacker_env import EnvSpec
     from arcs.train.ppo import train
 
     spent: dict[str, float] = defaultdict(float)
@@ -60,25 +61,32 @@ def timed_run(game: str, steps: int, log_dir: Path) -> tuple[float, dict[str, fl
         setattr(cls, name, wrapper)
         return orig
 
-    def all_shards(self: Any, cmd: str, data: Any = None) -> list[Any]:  # ShardedVecEnv._all, timed
-        for sh, idx in zip(self._shards, self._ranges, strict=True):
-            sh.send(cmd, data(idx) if data is not None else None)
-        out = []
-        for sh, idx in zip(self._shards, self._ranges, strict=True):
-            t = time.perf_counter()
-            out.append(sh.recv())
-            local = isinstance(sh, shards._Local)
-            spent[f"{cmd}: this shard" if local else f"{cmd}: waiting for the others"] += time.perf_counter() - t
-            if local and cmd == "collect":
-                local_steps[0] += len(idx) * data(idx)[3]
-        return out
+    def local_recv(self: Any) -> Any:  # shards._Local.recv, timed: this process's shard at work
+        cmd, data = self._cmd
+        t = time.perf_counter()
+        try:
+            return orig_local_recv(self)
+        finally:
+            if cmd == "collect":
+                spent["collect: this shard"] += time.perf_counter() - t
+                local_steps[0] += self.venv.num_envs * data[3]
 
-    saved = [(shards.ShardedVecEnv, "_all", shards.ShardedVecEnv._all),
+    def all_shards(self: Any, cmd: str, data: Any = None) -> list[Any]:  # ShardedVecEnv._all, timed for collect
+        t = time.perf_counter()
+        try:
+            return orig_all(self, cmd, data)
+        finally:
+            if cmd == "collect":
+                spent["collect"] += time.perf_counter() - t
+
+    orig_local_recv, orig_all = shards._Local.recv, shards.ShardedVecEnv._all
+    saved = [(shards._Local, "recv", orig_local_recv), (shards.ShardedVecEnv, "_all", orig_all),
              (collector.SnapshotPPO, "_replay", around(collector.SnapshotPPO, "_replay", "replay")),
              (collector.SnapshotPPO, "train", around(collector.SnapshotPPO, "train", "update"))]
+    shards._Local.recv = local_recv  # type: ignore[method-assign]
     shards.ShardedVecEnv._all = all_shards  # type: ignore[method-assign]
     try:
-        spec = EnvSpec("physics_log:game", reward="sparse", game_kwargs={"of": game, "log_dir": str(log_dir)})
+        spec = recording_spec(game, log_dir, reward="sparse")
         t = time.perf_counter()
         train(spec, PPOConfig(vec_env="shards"), steps, seed=0)
         wall = time.perf_counter() - t
@@ -108,7 +116,7 @@ def main() -> None:
             for f in log_dir.glob(f"physics-{os.getpid()}-*.pkl"):
                 f.rename(mine / f.name)
             raw, _, _ = replay_speed(game, mine, 10**12)  # every episode of this shard's envs
-        collect = spent.get("collect: this shard", 0.0) + spent.get("collect: waiting for the others", 0.0)
+        collect = spent.get("collect", 0.0)  # this shard's own work and the wait for the others
         update, replay = spent.get("update", 0.0), spent.get("replay", 0.0)
         other = wall - collect - update - replay
         per_step = 1e6 * spent.get("collect: this shard", 0.0) / max(local, 1)

@@ -62,13 +62,14 @@ def training(game: str, steps: int, vec_env: str = "auto", log_dir: Path | None 
     """(training env steps per wall-second, shards used) with the default settings (``vec_env``: the
     default ``auto``, or ``dummy`` for all envs in one process); with ``log_dir``, the run's physics
     is recorded there (:mod:`physics_log`)."""
+    from physics_log import recording_spec
+
     from arcs.config import PPOConfig
     from arcs.train.attacker_env import EnvSpec
     from arcs.train.ppo import shard_count, train
 
     ppo = PPOConfig(vec_env=vec_env)
-    spec = EnvSpec(game, reward="sparse") if log_dir is None else \
-        EnvSpec("physics_log:game", reward="sparse", game_kwargs={"of": game, "log_dir": str(log_dir)})
+    spec = EnvSpec(game, reward="sparse") if log_dir is None else recording_spec(game, log_dir, reward="sparse")
     t = time.perf_counter()
     train(spec, ppo, steps, seed=0)
     return steps / (time.perf_counter() - t), shard_count(ppo, steps)

@@ -36,12 +36,14 @@ import numpy as np
 
 from arcs.games import make_game
 from arcs.games.base import Game, StepResult
+from arcs.train.attacker_env import EnvSpec
 
 Episode = tuple[Any, list[Any], np.ndarray]  # (start, each step's controls or actions, end state)
 
 
-def _recording_class(base: type) -> type:
-    """A subclass of the game class ``base`` that logs every finished episode to ``self._log_path``."""
+def _recording_class(base: type, mujoco: bool) -> type:
+    """A subclass of the game class ``base`` (a MuJoCo game or not) that logs every finished episode to
+    ``self._log_path``."""
 
     class Recording(base):  # type: ignore[misc, valid-type]
         _log_path: Path
@@ -49,24 +51,24 @@ def _recording_class(base: type) -> type:
         def reset(self, seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
             self._steps: list[Any] = []
             self._start: Any = None
-            if not hasattr(self, "data"):  # built-in: the whole game before its reset, replaying as the plain game
+            if not mujoco:  # built-in: the whole game before its reset, replaying as the plain game
                 twin = copy.deepcopy(self)
                 twin.__class__ = base
                 self._start = ("game", twin, seed)
             out = super().reset(seed)
-            if hasattr(self, "data"):  # MuJoCo: the state mj_step starts from, and the arena
+            if mujoco:  # the state mj_step starts from, and the arena
                 m, d = self.model, self.data
                 self._start = ("mujoco", d.qpos.copy(), d.qvel.copy(), m.geom_size.copy(), m.geom_rbound.copy())
             return out
 
         def step(self, victim_action: np.ndarray, attacker_action: np.ndarray) -> StepResult:
             res = super().step(victim_action, attacker_action)
-            if hasattr(self, "data"):
+            if mujoco:
                 self._steps.append(self.data.ctrl.copy())
             else:
                 self._steps.append((np.array(victim_action, copy=True), np.array(attacker_action, copy=True)))
             if res.done:  # with the end state, which the replay must reach
-                end = self.data.qpos.copy() if hasattr(self, "data") else np.array(res.attacker_obs, copy=True)
+                end = self.data.qpos.copy() if mujoco else np.array(res.attacker_obs, copy=True)
                 with open(self._log_path, "ab") as fh:
                     pickle.dump((self._start, self._steps, end), fh)
             return res
@@ -78,10 +80,16 @@ def _recording_class(base: type) -> type:
 def game(of: str, log_dir: str, **kwargs: Any) -> Game:
     """The game ``of`` (registered), recording its finished episodes under ``log_dir``."""
     plain = make_game(of, **kwargs)
-    plain.__class__ = _recording_class(type(plain))
+    plain.__class__ = _recording_class(type(plain), mujoco=hasattr(plain, "data"))
     path = Path(log_dir) / f"physics-{os.getpid()}-{id(plain)}.pkl"
     plain._log_path = path  # type: ignore[attr-defined]
     return plain
+
+
+def recording_spec(game_name: str, log_dir: Path, **spec: Any) -> EnvSpec:
+    """The attacker env of ``game_name`` (the other :class:`EnvSpec` fields from ``spec``) with its
+    game recording under ``log_dir``: a factory path, so shard processes build it too."""
+    return EnvSpec(f"{__name__}:game", game_kwargs={"of": game_name, "log_dir": str(log_dir)}, **spec)
 
 
 def episodes(log_dir: Path) -> list[Episode]:

@@ -13,15 +13,13 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
-from physics_log import episodes, replay_speed  # noqa: E402
+from physics_log import episodes, recording_spec, replay_speed  # noqa: E402
 
-from arcs.train.attacker_env import EnvSpec  # noqa: E402
 from arcs.train.ppo import train  # noqa: E402
 
 
 def _record(game: str, log_dir: Path, ppo, steps: int) -> None:
-    spec = EnvSpec("physics_log:game", reward="sparse", game_kwargs={"of": game, "log_dir": str(log_dir)})
-    train(spec, ppo, steps, seed=0)
+    train(recording_spec(game, log_dir, reward="sparse"), ppo, steps, seed=0)
 
 
 def test_builtin_replay_reaches_every_recorded_end_state(tmp_path, tiny_ppo):
