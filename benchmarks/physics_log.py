@@ -18,9 +18,9 @@ on one core, with nothing but the simulator:
   players' recorded actions.
 
 Recording costs the training a copy of the controls per step and one ``pickle.dump`` per
-episode (and, for the built-in games, a copy of the game per episode: 0-6% of a sumo2d run's
-wall time in two pairs of 32,768-step runs), which counts against the training's speed, not the
-raw one.
+episode (and, for the built-in games, a copy of the game per episode: at most 8% of a sumo2d
+run's wall time in four pairs of 32,768-step runs, ``experiments/speed-probes/recording_cost.py``),
+which counts against the training's speed, not the raw one.
 """
 
 from __future__ import annotations
