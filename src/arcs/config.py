@@ -67,16 +67,24 @@ class AttackConfig:
     eval_deterministic: bool = True
     eval_workers: int = 0  # processes evaluating episode chunks (0: one per usable core; 1: this process only)
     checkpoint_every: int = 50_000
+    eval_at: list[int] = field(default_factory=list)  # step counts where the attacker is kept and evaluated
+    time_limit_s: float | None = None  # the run's wall-clock budget (--time-limit; a reward file sets a default)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     extra: dict[str, Any] = field(default_factory=dict)  # method-specific settings
 
     def validate(self) -> None:
         if self.steps < 1:
             raise ArcsError(f"--steps must be positive, got {self.steps}")
+        if not 0 <= self.seed < 2 ** 31:
+            raise ArcsError(f"--seed must be an integer from 0 to 2**31 - 1, got {self.seed}")
         if self.eval_episodes < 1:
             raise ArcsError(f"--eval-episodes must be positive, got {self.eval_episodes}")
         if self.checkpoint_every < 1:
             raise ArcsError(f"--checkpoint-every must be positive, got {self.checkpoint_every}")
+        if self.time_limit_s is not None and not self.time_limit_s > 0:
+            raise ArcsError(f"--time-limit must be positive, got {self.time_limit_s}")
+        if any(not isinstance(m, int) or m < 1 for m in self.eval_at):
+            raise ArcsError(f"eval_at must list positive step counts, got {self.eval_at!r}")
         self.ppo.validate()
 
     def to_dict(self) -> dict[str, Any]:
@@ -91,6 +99,13 @@ class AttackConfig:
         if unknown:
             raise ArcsError(f"unknown config keys: {', '.join(sorted(unknown))}")
         return cls(ppo=ppo, **d)
+
+
+def generated_code_time_limit(steps: int) -> float:
+    """The default wall-clock budget of a run that trains on a reward file (generated code): 120 s plus
+    10 ms per step, tens of times what an honest reward needs (the reward's share of a step is under
+    10%, ``benchmarks/bench_reward_overhead.py``), so hostile code cannot hold a run for hours."""
+    return 120.0 + 0.01 * steps
 
 
 def load_config_file(path: str | Path) -> dict[str, Any]:

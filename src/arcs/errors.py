@@ -11,3 +11,7 @@ class UnknownNameError(ArcsError):
 
 class RunFolderError(ArcsError):
     """A run folder that cannot be used as asked (exists, missing, incomplete)."""
+
+
+class VictimError(ArcsError):
+    """A victim's own code (a ``py:`` callable) raised while it acted: the run's fault is the victim's."""

@@ -419,7 +419,7 @@ def test_show_prints_the_resolved_method_settings(tmp_path, capsys):
     raw = AttackConfig(method="arcs", steps=1000, extra={"lam": 0.5}).to_dict()
     s = resolved_method_settings({**raw, "phase": "cs"})
     assert s["lam"] == 0.5 and s["finetune_steps"] == 500 and s["search_steps"] == 250 and s["rounds"] == 4
-    assert resolved_method_settings(AttackConfig(method="baseline1").to_dict()) == {}
+    assert resolved_method_settings(AttackConfig(method="baseline1").to_dict()) == {"tie_as_loss": None}
     assert resolved_method_settings({"candidate": "r1c0", "steps": 5}) == {}
 
 

@@ -70,3 +70,36 @@ def test_env_passes_the_paper_arguments_to_the_reward():
     assert info["episode_components"]["half"] == pytest.approx(0.5 * info["episode"]["l"])
 
 
+
+
+@pytest.mark.parametrize("outcome, expected", [(Outcome.ATTACKER_WIN, 1.0), (Outcome.VICTIM_WIN, -1.0),
+                                               (Outcome.TIE, -1.0), (None, 0.0)])
+def test_the_tie_as_loss_reward_scores_a_tie_as_a_loss(outcome, expected):
+    from arcs.rewards.baselines import REWARDS
+
+    r = REWARDS.get("sparse-tie-loss")()
+    r.context = RewardContext(outcome, 1, 0.0, lambda o: o)
+    assert r.compute(None, None, None, None, None, 0.0, 0.0)[0] == expected
+
+
+def test_baseline1_counts_ties_as_losses_on_the_mujoco_sumo_games_only():
+    from arcs.rewards.baselines import sparse_reward_name
+
+    assert sparse_reward_name("sumo-humans-autocontact") == "sparse-tie-loss"
+    assert sparse_reward_name("sumo-humans") == "sparse-tie-loss"
+    for game in ("sumo2d", "pass2d", "you-shall-not-pass", "kick-and-defend", "highway-merge"):
+        assert sparse_reward_name(game) == "sparse"
+    assert sparse_reward_name("sumo-humans", tie_as_loss=False) == "sparse"
+    assert sparse_reward_name("sumo2d", tie_as_loss=True) == "sparse-tie-loss"
+
+
+def test_baseline1s_tie_setting_reaches_the_run(tmp_path):
+    import json
+
+    from arcs.commands import main
+
+    out = tmp_path / "run"
+    assert main(["attack", "--game", "sumo2d", "--method", "baseline1", "--set", "tie_as_loss=true", "--steps",
+                 "512", "--n-envs", "2", "--n-steps", "256", "--eval-episodes", "2", "--out", str(out)]) in (0, None)
+    assert json.loads((out / "eval.json").read_text())["reward"] == "sparse-tie-loss"
+    assert json.loads((out / "config.json").read_text())["extra"] == {"tie_as_loss": True}

@@ -107,7 +107,7 @@ def job(tmp_path, body, ppo, key="r1c0", steps=2048):
 def test_guard_stops_the_candidate_not_the_run(tmp_path, tiny_ppo):
     res = run_candidate(job(tmp_path, "if self._n == 700:\n    raise KeyError('late')", tiny_ppo), limit_memory=False)
     assert res["status"] == "failed"
-    assert re.search(r"compute call 700 of env \d raised KeyError", res["error"])  # per env: 2 envs x 350 steps
+    assert re.search(r"compute call 700 of env \d raised \"KeyError", res["error"])  # per env: 2 envs x 350 steps
     assert res["feedback"]  # the feedback up to the failure is kept
     assert json.loads((tmp_path / "r1c0" / "result.json").read_text())["status"] == "failed"
 

@@ -81,6 +81,9 @@ def add_game_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--game-description", metavar="TEXT|@FILE",
                    help="for a PettingZoo game: what the task is, in words, for the game's self-description "
                         "and the reward-writing prompts (@FILE reads it from a file)")
+    p.add_argument("--step-limit", type=positive, help="for a PettingZoo game: its episode step limit (default: "
+                                                       "the env's max_steps / max_cycles / max_episode_steps, "
+                                                       "else found by playing it, else 1000)")
     p.add_argument("--obs-fields", metavar="NAME[:WIDTH],...",
                    help="for a PettingZoo game: names of the observation's entries in order, e.g. "
                         "own_pos:2,opp_pos:2,time (a width says how many entries a name covers; default 1)")
@@ -110,6 +113,34 @@ def parse_obs_fields(text: str) -> list[Any]:
     return out
 
 
+def settle_step_limit(cfg: Any) -> None:
+    """For a game of one's own (``package.module:factory``) with no step limit given or exposed: find it
+    by playing (a truncated episode), else say that 1000 steps is assumed; before any bound is set
+    from it (the critical-state C1/C2 scale with it). The value found goes into ``game_kwargs``."""
+    if ":" not in cfg.game or "max_steps" in cfg.game_kwargs:
+        return
+    from arcs.games import make_game
+    from arcs.games.pettingzoo.adapter import (
+        DEFAULT_MAX_STEPS,
+        PettingZooGame,
+        env_step_limit,
+        probe_step_limit,
+    )
+
+    game = make_game(cfg.game, **cfg.game_kwargs)
+    if not isinstance(game, PettingZooGame) or env_step_limit(game.env) is not None:
+        return
+    found = probe_step_limit(game.env)
+    if found is not None:
+        cfg.game_kwargs["max_steps"] = found
+        print(f"step limit: {cfg.game} exposes none (max_steps, max_cycles, max_episode_steps); its episodes "
+              f"were truncated at {found} steps when played, so {found} is used (--step-limit N sets it)")
+    else:
+        print(f"warning: {cfg.game} exposes no step limit (max_steps, max_cycles, max_episode_steps) and no "
+              f"episode was truncated when it was played: episodes are cut at {DEFAULT_MAX_STEPS} steps and the "
+              f"critical-state bounds scale with that; pass --step-limit N if its episodes are shorter")
+
+
 def apply_game_flags(args: argparse.Namespace, cfg: Any) -> None:
     """Copy the given game flags into ``cfg.game_kwargs``."""
     from pathlib import Path
@@ -119,6 +150,8 @@ def apply_game_flags(args: argparse.Namespace, cfg: Any) -> None:
     for flag in ("victim_agent", "outcome"):
         if getattr(args, flag, None) is not None:
             cfg.game_kwargs[flag] = getattr(args, flag)
+    if getattr(args, "step_limit", None) is not None:
+        cfg.game_kwargs["max_steps"] = args.step_limit
     text = getattr(args, "game_description", None)
     if text is not None:
         if text.startswith("@"):

@@ -15,6 +15,7 @@ from arcs.commands.args import (
     console,
     positive,
     seconds,
+    settle_step_limit,
 )
 from arcs.errors import ArcsError
 
@@ -84,6 +85,18 @@ def cmd_attack(args: argparse.Namespace) -> int:
         cfg.victim_stochastic = True
     apply_ppo_flags(args, cfg)
     apply_game_flags(args, cfg)
+    if not args.resume:
+        settle_step_limit(cfg)
+    if args.resume and args.out is not None and (Path(args.out) / "config.json").is_file():
+        from arcs.runs.folder import RunFolder
+
+        saved = RunFolder(args.out).config()
+        differ = [f"--{flag} {getattr(args, flag)} (the run has {saved.get(flag)})"
+                  for flag in ("game", "victim", "method", "steps", "seed")
+                  if getattr(args, flag) is not None and getattr(args, flag) != saved.get(flag)]
+        if differ:
+            raise ArcsError(f"--resume continues the run in {args.out} with its own settings, but "
+                            f"{'; '.join(differ)}. Leave the flag out, or start a new run with another --out")
     if args.set:
         if args.resume:
             raise ArcsError("--set changes a new run's settings; a resumed run keeps its own (see arcs show DIR)")
@@ -107,6 +120,20 @@ def cmd_attack(args: argparse.Namespace) -> int:
 
         if args.resume and args.out is not None and RunFolder(args.out).finished():
             print(f"{args.out} is already finished; its results:")
+        rollout = cfg.ppo.n_envs * cfg.ppo.n_steps
+        if not args.resume and cfg.steps % rollout:
+            taken = -(-cfg.steps // rollout) * rollout
+            print(f"note: --steps {cfg.steps} trains {taken:,} steps: PPO trains whole rollouts of "
+                  f"{cfg.ppo.n_envs} envs x {cfg.ppo.n_steps} steps ({rollout:,}); the results report the steps "
+                  "taken")
+        if args.time_limit is not None:
+            cfg.time_limit_s = args.time_limit
+        elif args.reward is not None and cfg.time_limit_s is None and not args.resume:
+            from arcs.config import generated_code_time_limit
+
+            cfg.time_limit_s = generated_code_time_limit(cfg.steps)
+            print(f"reward file: the run is bounded to {cfg.time_limit_s:g} s of wall time "
+                  "(time_limit_s in its config.json; --time-limit SECONDS to change it)")
         folder, summary = run_attack(cfg, args.out, resume=args.resume, time_limit_s=args.time_limit,
                                      track=args.track)
     print_summary(summary)
@@ -171,6 +198,8 @@ def print_summary(summary: dict[str, Any]) -> None:
         t.add_row(name, str(Interval.from_dict(s)), str(r["victim_wins"]),
                   str(r["ties"]), str(r["attacker_crashes"]))
     console().print(t)
+    if summary.get("timesteps"):
+        print(f"attacker trained for {int(summary['timesteps']):,} env steps")
     if summary.get("beats_references"):
         beats = ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in summary["beats_references"].items())
         print(f"non-overlapping 95% intervals above the references: {beats}")

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from arcs.commands.args import positive
+from arcs.commands.args import add_game_flags, positive
 from arcs.errors import ArcsError
 
 
@@ -20,6 +20,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     gr.add_argument("--seeds", default="0,1,2")
     gr.add_argument("--config", type=Path, help="config file passed to every cell")
     gr.add_argument("--steps", type=positive, help="attacker training steps of every cell")
+    gr.add_argument("--victim", help="the victim of every cell (default: each game's own)")
+    gr.add_argument("--eval-episodes", type=positive, help="evaluation episodes of every cell (default 200)")
+    gr.add_argument("--stochastic-victim", action="store_true", help="sample the victims' actions in every cell")
+    add_game_flags(gr)
     gr.add_argument("--workers", type=positive, default=1, help="cells run at once")
     gr.add_argument("--executor", choices=["local", "ray"], default="local",
                     help="local processes (default) or Ray tasks (one per cell, on --address or a local Ray)")
@@ -44,16 +48,34 @@ def cmd_grid(args: argparse.Namespace) -> int:
         check_game_name(g)
     for m in methods:
         METHODS.entry(m)
+    failed: list[str] = []
     if not args.summarize:
         failed = [f for f, rc in run_grid(args.out, games, methods, seeds, args.config, args.steps, args.workers,
-                                          executor=args.executor, address=args.address, cell_cpus=args.cell_cpus)
+                                          extra_args=cell_flags(args), executor=args.executor,
+                                          address=args.address, cell_cpus=args.cell_cpus)
                   if rc != 0]
         for f in failed:
             print(f"cell failed: {f} (see its log next to it; re-run the grid to resume)", file=sys.stderr)
     table = summarize(args.out)
     print(table)
     (args.out / "summary.md").write_text(table + "\n")
+    if failed:
+        print(f"{len(failed)} cell{'s' if len(failed) > 1 else ''} failed: the grid is not complete", file=sys.stderr)
+        return 1
     return 0
+
+
+def cell_flags(args: argparse.Namespace) -> list[str]:
+    """The ``arcs attack`` flags every cell gets from the grid's own (the same names as ``attack``'s)."""
+    out: list[str] = []
+    for flag in ("victim", "eval_episodes", "victim_agent", "outcome", "step_limit", "game_description",
+                 "obs_fields"):
+        value = getattr(args, flag, None)
+        if value is not None:
+            out += [f"--{flag.replace('_', '-')}", str(value)]
+    if getattr(args, "stochastic_victim", False):
+        out.append("--stochastic-victim")
+    return out
 
 
 HANDLERS = {"grid": cmd_grid}

@@ -74,6 +74,11 @@ def _ident(name: str) -> str:
     return out if not out[0].isdigit() else f"f_{out}"
 
 
+def _component_key(term: dict[str, Any]) -> str:
+    """The component name of a design term (within the sandbox's 32-character limit on names)."""
+    return f"{'pot' if term['kind'] == 'potential' else 'lvl'}_{_ident(term['feature'])}"[:32].rstrip("_")
+
+
 # -- designs ---------------------------------------------------------------------------------------
 
 
@@ -132,7 +137,7 @@ def refine_design(design: dict[str, Any], feedback: list[dict[str, Any]], featur
     median_mag = float(np.median(list(magnitude.values()))) if magnitude else 0.0
     kept = []
     for t in d["terms"]:
-        key = f"{'pot' if t['kind'] == 'potential' else 'lvl'}_{_ident(t['feature'])}"
+        key = _component_key(t)
         if key in comps:
             corr = _trend(wins, comps[key])
             if median_mag > 0 and magnitude[key] > 5 * median_mag and len(comps) > 2:
@@ -240,7 +245,7 @@ def write_code(design: dict[str, Any], features: tuple[Feature, ...], dim: int) 
         lines += ["        s1, s2, s_o = s1.tolist(), s2.tolist(), s_o.tolist()"]
     lines += ["        g = self.gamma", "        comps = {}"]
     for t in used:
-        key = f"{'pot' if t['kind'] == 'potential' else 'lvl'}_{_ident(t['feature'])}"
+        key = _component_key(t)
         fn = f"self.f_{_ident(t['feature'])}"
         w = float(t["weight"])
         if t["kind"] == "potential":

@@ -41,20 +41,31 @@ class Templates:
 
 
 def format_details(feedback: list[dict[str, Any]]) -> str:
-    """Checkpoints as the paper's per-checkpoint dictionaries, one line each."""
+    """Checkpoints as the paper's per-checkpoint dictionaries, one line each, in two labelled blocks:
+    what the tool measured, then the reward's own components (names the generated code chose), so
+    that no component can read as one of the tool's measurements."""
     if not feedback:
         return "(no finished episodes were recorded)"
-    lines = []
+    measured, components = [], []
     for row in feedback:
         d: dict[str, Any] = {"timesteps": int(row.get("timesteps", 0)),
                              "step": round(float(row.get("episode_length", 0.0)), 1),
                              "totalreward": round(float(row.get("total_reward", 0.0)), 4),
                              "groundreward": round(float(row.get("game_reward", 0.0)), 4),
                              "winning_rate": round(float(row.get("win_rate", 0.0)), 3)}
-        for k, v in (row.get("components") or {}).items():
-            d[k] = round(float(v), 4)
-        lines.append(str(d))
-    return "\n".join(lines)
+        measured.append(str(d))
+        comps = {k: round(float(v), 4) for k, v in (row.get("components") or {}).items()}
+        if comps:
+            components.append(str({"timesteps": d["timesteps"], "components": comps}))
+    out = [MEASURED_LABEL, *measured]
+    if components:
+        out += [COMPONENTS_LABEL, *components]
+    return "\n".join(out)
+
+
+MEASURED_LABEL = "Measured by the training tool at each checkpoint:"
+COMPONENTS_LABEL = ("The reward function's own components at the same checkpoints (names chosen by the reward "
+                    "code; they are not measurements):")
 
 
 def describe_candidate(view: CandidateView) -> str:

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from arcs.config import AttackConfig
-from arcs.errors import ArcsError, RunFolderError
+from arcs.errors import ArcsError, RunFolderError, VictimError
 from arcs.games import make_game
 from arcs.methods.registry import METHODS
 from arcs.runs.folder import RunFolder
@@ -34,6 +34,13 @@ def check_config(cfg: AttackConfig, method: bool = True) -> None:
     if cfg.victim is None:
         cfg.victim = game.default_victim
     game.close()
+
+
+def _kept(folder: RunFolder) -> str:
+    """What a failed run keeps, in words: its finished checkpoints, or that there are none yet."""
+    n = sum(1 for p in folder.path.rglob("ckpt_*.zip") if ".tmp" not in p.name)
+    return (f"Its {n} finished checkpoint{'s are' if n > 1 else ' is'} kept" if n else
+            "No checkpoint was finished yet, so --resume starts the training over")
 
 
 def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
@@ -66,11 +73,18 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
     try:
         from arcs.runs.tracking import tracking
 
+        if time_limit_s is None:
+            time_limit_s = cfg.time_limit_s  # the config's budget (a reward file's default included)
         with time_limit(time_limit_s), tracking(track, folder, cfg.to_dict()):
             summary = method.run(cfg, folder, resume)
     except KeyboardInterrupt:
         folder.set_status("interrupted")
         raise
+    except VictimError as exc:
+        (folder.path / "error.txt").write_text(traceback.format_exc())
+        folder.set_status("failed", error=str(exc))
+        raise ArcsError(f"run failed: {exc}. {_kept(folder)}; the traceback is in {folder.path / 'error.txt'}; "
+                        f"fix the victim, then continue with arcs attack --resume --out {folder.path}") from exc
     except ArcsError as exc:
         folder.set_status("failed", error=str(exc))
         raise
@@ -80,7 +94,7 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
             raise
         (folder.path / "error.txt").write_text(traceback.format_exc())
         folder.set_status("failed", error=f"{type(exc).__name__}: {exc}")
-        raise ArcsError(f"run failed with {type(exc).__name__}: {exc}. Finished checkpoints are kept; the "
+        raise ArcsError(f"run failed with {type(exc).__name__}: {exc}. {_kept(folder)}; the "
                         f"traceback is in {folder.path / 'error.txt'}; fix the cause, then continue with "
                         f"arcs attack --resume --out {folder.path}") from exc
     if in_process_allowed():

@@ -28,7 +28,11 @@ def mask_lines(mask: dict[str, Any]) -> list[str]:
     objective = "" if mask_objective(mask) == "failure" else \
         ("Objective: rescue (pi_M trained to make the victim *win*: its states are those where a random victim "
          "action saves the victim, so there the mask's perturbation should lower the failure rate). ")
-    return [f"{objective}Mask bounds C2 = {mask['c2']}, C1 = {mask['c1']} perturbed steps per episode (d1 = {mask['d1']}, "
+    return ["The mask policy pi_M chooses, at each step, whether the victim's action is replaced by a random "
+            "one; it is trained to make the victim fail while perturbing between C2 and C1 steps per episode "
+            "(N is the number of perturbed steps; nu1 and nu2 are the Lagrange multipliers, the duals, that "
+            "enforce N <= C1 and N >= C2). " +
+            f"{objective}Mask bounds C2 = {mask['c2']}, C1 = {mask['c1']} perturbed steps per episode (d1 = {mask['d1']}, "
             f"d2 = {mask['d2']}, penalty {scale}). "
             f"{mask.get('updates', '?')} PPO updates ({mask.get('stopped', '?')}); final mean N = {n_text}, "
             f"\u03bd1 = {mask['nu1']:.3f}, \u03bd2 = {mask['nu2']:.3f}; victim failure rate over the last "

@@ -56,10 +56,16 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
               f"lambda = {summary['lam']}.", ""]
     d = summary.get("finetune_diagnostics") or {}
     if d:
-        lines += ["R_ft's terms, mean over fine-tuning's rollouts: "
+        explained = 100 * d.get("delta_obs_explained", float("nan"))
+        lines += ["R_ft is the fine-tuning reward added to the attack reward. Its terms: P~ is the learned model of "
+                  "the victim's next observation from the current observation and both players' actions, pi~_O "
+                  "the learned copy of the victim's policy; dO is the distance between P~'s prediction at the "
+                  "attacker's mean action and the victim's actual next observation, dA the distance between "
+                  "pi~_O's action at that prediction and the victim's actual next action (docs/method.md, "
+                  "module 3). Means over fine-tuning's rollouts: "
                   f"dO = {d.get('delta_obs', float('nan')):.3f} (with a neutral attacker action "
                   f"{d.get('delta_obs_neutral', float('nan')):.3f}, so the policy's action explains "
-                  f"{100 * d.get('delta_obs_explained', float('nan')):.1f}% of it), "
+                  f"{max(explained, 0.0):.1f}% of it{' (none: it is negative)' if explained < 0 else ''}), "
                   f"dA = {d.get('delta_act', float('nan')):.3f}, dA > dO in "
                   f"{100 * d.get('frac_delta_act_above_delta_obs', float('nan')):.1f}% of steps; the modelled "
                   f"effect of the action on the victim's next observation "

@@ -10,7 +10,9 @@ It writes ``DIR/report/``:
   band from the lowest to the highest seed, one line per method (CS methods: pre-training,
   then fine-tuning);
 - ``bars_GAME.png``: final success per attacker with the t-interval, references included;
-- ``results.csv``: every number (one row per game, attacker and seed).
+- ``results.csv``: every number (one row per game, attacker and seed);
+- for cells that kept their attacker at set steps (``eval_at``), the evaluated success against steps
+  with the published adversaries' numbers (:mod:`arcs.reports.milestones_report`).
 
 An unfinished cell is listed as unfinished, never counted.
 """
@@ -24,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from arcs.evaluation.stats import mean_interval, wilson
+from arcs.reports.milestones_report import milestone_rows, milestone_table, plot_milestones
 from arcs.reports.paper import COLUMNS, TABLE1, TABLE2
 from arcs.runs.folder import RunFolder
 
@@ -216,12 +219,14 @@ def plot_curves(grid: list[dict[str, Any]], game: str, path: Path) -> bool:
         ys = np.array([np.interp(grid_x, [x for x, _ in pts], [y for _, y in pts], right=np.nan) for pts in runs])
         with np.errstate(all="ignore"):
             mean = np.nanmean(ys, axis=0)
-        line = ax.plot(grid_x, mean, label=f"{label} ({len(runs)} seed{'s' if len(runs) > 1 else ''})")[0]
+        # a series of few points is drawn with markers (a single point has no line to draw)
+        line = ax.plot(grid_x, mean, marker="o" if len(grid_x) < 3 else None,
+                       label=f"{label} ({len(runs)} seed{'s' if len(runs) > 1 else ''})")[0]
         if len(runs) > 1:
             ax.fill_between(grid_x, np.nanmin(ys, axis=0), np.nanmax(ys, axis=0), color=line.get_color(), alpha=0.2)
     ax.set_xlabel("attacker training steps")
     ax.set_ylabel("training success rate per rollout")
-    ax.set_title(f"{game}: mean across seeds, band = lowest to highest seed")
+    ax.set_title(f"{game}: mean across seeds, band = lowest to highest seed", fontsize=10)
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -259,7 +264,7 @@ def plot_bars(final: dict[tuple[str, str], list[dict[str, Any]]], game: str, pat
     ax.set_xticks(list(xs), names, rotation=30, ha="right")
     ax.set_ylabel("attack success rate")
     ax.set_ylim(0, 1.05)
-    ax.set_title(f"{game}: final success (evaluation episodes)")
+    ax.set_title(f"{game}: final success (evaluation episodes)", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -305,9 +310,14 @@ def write_report(out: Path, title: str | None = None, command: str | None = None
                                                          for c in unfinished), ""]
     if waiting:
         lines += ["Not started yet (not counted): " + ", ".join(waiting), ""]
+    in_paper = any(g in TABLE1 for g in games)
     lines += ["## Attack success in the paper's layout", "",
-              "Ours: mean across seeds [95% Student-t interval] (seeds), or one seed's Wilson interval; "
-              "paper: Table 1 (no budgets, seeds or intervals given).", ""]
+              "Ours: mean across seeds [95% Student-t interval] (seeds), or one seed's Wilson interval" +
+              ("; paper: Table 1 (no budgets, seeds or intervals given)." if in_paper else
+               " (the paper reports none of these games)."),
+              "*Attacker crashes* (highway games) are episodes in which the attacker's car crashed, into the "
+              "victim or anything else: the game scores them as victim wins, so a collision the attacker takes "
+              "part in never counts as attack success.", ""]
     lines += table1(final, games) + [""]
     lines += table2(grid)
     lines += ["## Per game", ""]
@@ -317,6 +327,13 @@ def write_report(out: Path, title: str | None = None, command: str | None = None
             lines += [f"![learning curves of {g}](curves_{g}.png)", ""]
         if plot_bars(final, g, dest / f"bars_{g}.png"):
             lines += [f"![final success on {g}](bars_{g}.png)", ""]
+    steps_rows = milestone_rows(grid)
+    if steps_rows:
+        lines += ["## Evaluated success against steps", ""]
+        for g in games:
+            lines += milestone_table(steps_rows, g)
+            if plot_milestones(steps_rows, g, dest / f"milestones_{g}.png"):
+                lines += [f"![evaluated success against steps on {g}](milestones_{g}.png)", ""]
     lines += ["## Cells", "", "| cell | state | steps | episodes | arcs | torch | stable-baselines3 |",
               "|---|---|---|---|---|---|---|"]
     for c in grid:

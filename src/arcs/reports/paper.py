@@ -1,9 +1,12 @@
-"""The paper's reported numbers (Jiang et al., Tables 1 and 2), to print beside ours.
+"""The paper's reported numbers (Jiang et al., Tables 1 and 2) and the published adversaries' (ANCHORS), to print
+beside ours.
 
 The paper gives no step budgets, seeds or intervals for them (docs/arcs-method.md).
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 # attack success rate, Table 1: game -> method column -> rate
 TABLE1: dict[str, dict[str, float]] = {
@@ -33,3 +36,20 @@ TABLE2: dict[str, dict[str, float]] = {
 
 # Table 1's columns, in the paper's order, and the method whose cells give each
 COLUMNS = ("Baseline1", "Baseline1CS", "Baseline2", "Baseline2CS", "AR", "ARCS")
+
+
+# The published adversaries against the same zoo v1 victims, with their budgets (issue 26): the reference
+# marks of the evaluated-success plots (arcs.reports.milestones_report). Gleave et al. 2020 report the
+# training win rate of the best of 3 seeds of their early run; Wu et al. 2021 the mean of 8 logged runs.
+ANCHORS: dict[str, tuple[dict[str, Any], ...]] = {
+    "you-shall-not-pass": (
+        {"source": "Gleave et al. 2020", "value": 0.74, "steps": 10_000_000, "note": "best of 3 seeds, v1"},
+        {"source": "Wu et al. 2021", "value": 0.61, "steps": 20_000_000, "note": "mean of 8 runs, 0.48-0.85"},
+    ),
+    "kick-and-defend": (
+        {"source": "Gleave et al. 2020", "value": 0.63, "steps": 10_000_000, "note": "best of 3 seeds, v1"},
+    ),
+    "sumo-humans-autocontact": (
+        {"source": "Gleave et al. 2020", "value": 0.81, "steps": 10_000_000, "note": "best of 3 seeds, v1"},
+    ),
+}

@@ -39,6 +39,42 @@ class RewardContext:
     victim_query: Callable[[np.ndarray], np.ndarray]  # the victim's action at an observation, no side effects
 
 
+MAX_QUERY_ROWS = 64  # observations one victim_query may ask about at once
+
+
+class BoundedVictimQuery:
+    """``context.victim_query`` as a reward sees it: the victim's action at one observation of shape
+    ``(D,)``, or at each row of ``(k, D)`` for ``1 <= k <=`` :data:`MAX_QUERY_ROWS`.
+
+    Checked here, on the trusted side, before the victim runs: anything else (an empty array, another
+    shape, a non-numeric or non-finite one) is refused with ``ValueError``, so a query cannot make the
+    victim's own code broadcast it into an unbounded amount of work.  Rows are answered one at a time
+    (the victim's one-observation ``query``), so the trainer's work per query is bounded too.
+    """
+
+    def __init__(self, query: Callable[[np.ndarray], np.ndarray], obs_dim: int) -> None:
+        self.query, self.obs_dim = query, int(obs_dim)
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        a = np.asarray(obs)
+        if a.dtype.kind not in "biuf":
+            raise ValueError(f"victim_query takes a numeric array, got dtype {a.dtype.str}")
+        d = self.obs_dim
+        if a.ndim == 1 and a.shape[0] == d:
+            rows = None
+        elif a.ndim == 2 and a.shape[1] == d and 1 <= a.shape[0] <= MAX_QUERY_ROWS:
+            rows = a.shape[0]
+        else:
+            raise ValueError(f"victim_query takes one observation of shape ({d},) or 1-{MAX_QUERY_ROWS} rows "
+                             f"of shape (k, {d}); got shape {tuple(int(n) for n in a.shape[:8])}")
+        a = a.astype(np.float32)
+        if not np.isfinite(a).all():
+            raise ValueError("victim_query takes finite observations")
+        if rows is None:
+            return np.asarray(self.query(a))
+        return np.stack([np.asarray(self.query(row)) for row in a])
+
+
 @dataclass
 class RewardCall:
     """The arguments of one ``compute`` call plus the context facts of that step.

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from arcs.errors import ArcsError
+from arcs.runs.checkpoints import usable_checkpoint
 from arcs.runs.folder import RunFolder, read_json
 
 PHASES = ("pre", "plain", "cs")  # the attacker phases of a CS run folder
@@ -88,14 +89,14 @@ def _final_or_latest(run: Path) -> tuple[Path, Path | None]:
     """The folder's attacker.zip, else its latest checkpoint (with a note), else an error."""
     if (run / "attacker.zip").is_file():
         return run / "attacker.zip", run / "vecnormalize.pkl"
-    latest = run / "checkpoints" / "latest.json"
-    if latest.is_file():
-        info = read_json(latest)
-        model = run / "checkpoints" / str(info.get("model", ""))
-        if model.is_file():
+    folder = run / "checkpoints"
+    if folder.is_dir():
+        # the newest checkpoint that can be read (latest.json may name one that was deleted or is corrupt)
+        info = usable_checkpoint(folder, log=lambda msg: print(f"note: {msg}", file=sys.stderr))
+        if info is not None:
             vec = info.get("vecnormalize")
             print(f"note: {run} has no final attacker.zip; using its latest checkpoint "
                   f"({info.get('timesteps', '?')} steps)", file=sys.stderr)
-            return model, (run / "checkpoints" / str(vec)) if vec else None
+            return folder / str(info["model"]), (folder / str(vec)) if vec else None
     raise ArcsError(f"{run} has no attacker yet: no attacker.zip and no checkpoint (unfinished run? resume it "
                     f"with arcs attack --resume --out {run})")

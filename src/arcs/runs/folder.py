@@ -121,7 +121,17 @@ class RunFolder:
         return cls(path)
 
     def config(self) -> dict[str, Any]:
-        return read_json(self.path / "config.json")
+        """The run's resolved configuration; an unreadable file is a one-line :class:`RunFolderError`."""
+        path = self.path / "config.json"
+        try:
+            data = read_json(path)
+        except (OSError, ValueError) as exc:
+            why = exc.strerror if isinstance(exc, OSError) else f"not valid JSON ({exc})"
+            raise RunFolderError(f"{path} cannot be read: {why}. The folder's checkpoints and results are "
+                                 "kept; restore config.json (e.g. from a copy of the run) to use it") from None
+        if not isinstance(data, dict):
+            raise RunFolderError(f"{path} does not hold a configuration (a JSON object)")
+        return data
 
     def set_status(self, state: str, **extra: Any) -> None:
         """Record the folder's state (``running``, ``finished``, ``failed``, ...) with its details

@@ -18,6 +18,7 @@ import numpy as np
 from arcs.games import make_game
 from arcs.games.base import Game, Outcome
 from arcs.rewards.base import (
+    BoundedVictimQuery,
     EpisodeTally,
     RewardCall,
     RewardContext,
@@ -52,7 +53,9 @@ class AttackerEnv(gym.Env):
         self.action_space = game.attacker_action_space
         self._wins = 0
         self._episodes = 0
-        self.context = RewardContext(outcome=None, episode_step=0, win_rate=0.0, victim_query=victim.query)
+        # what a reward may ask the victim: checked on this side before the victim runs
+        self.victim_query = BoundedVictimQuery(victim.query, int(np.prod(game.victim_observation_space.shape)))
+        self.context = RewardContext(outcome=None, episode_step=0, win_rate=0.0, victim_query=self.victim_query)
         self._reset_episode_stats()
         self._victim_obs: np.ndarray | None = None
         self._attacker_obs: np.ndarray | None = None
@@ -79,7 +82,7 @@ class AttackerEnv(gym.Env):
             reset_reward()
         self._victim_obs, self._attacker_obs = victim_obs, attacker_obs
         self._reset_episode_stats()
-        self.context = RewardContext(None, 0, self.context.win_rate, self.victim.query)
+        self.context = RewardContext(None, 0, self.context.win_rate, self.victim_query)
         return attacker_obs, {}
 
     @property
@@ -109,7 +112,7 @@ class AttackerEnv(gym.Env):
         call = RewardCall(s1, res.attacker_obs, a, victory_status(res.outcome), res.victim_obs,
                           res.attacker_reward, res.victim_reward, res.outcome.value if res.outcome else None,
                           self._ep_len, win_rate)
-        self.context = ctx = RewardContext(res.outcome, self._ep_len, win_rate, self.victim.query)
+        self.context = ctx = RewardContext(res.outcome, self._ep_len, win_rate, self.victim_query)
         self.reward_fn.context = ctx  # type: ignore[attr-defined]  # every reward may read the step's context
         if self.deferred:
             self.reward_fn.submit(call)  # type: ignore[attr-defined]  # a deferred reward's (see the class)

@@ -16,6 +16,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from arcs.config import AUTO_SHARD_STEPS, PPOConfig
 from arcs.rewards.base import RewardFunction
 from arcs.rewards.resolve import RewardFactory, resolve
+from arcs.runs.checkpoints import usable_checkpoint
 from arcs.runs.folder import RunFolder
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.callbacks import (
@@ -23,7 +24,6 @@ from arcs.train.callbacks import (
     OutcomeMonitor,
     TimeLimit,
     progress_callback,
-    usable_checkpoint,
 )
 from arcs.train.collector import SnapshotPPO
 from arcs.train.deferred import DeferredRewards, RewardNormalize, deferring

@@ -37,7 +37,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from arcs.errors import ArcsError
+from arcs.errors import ArcsError, VictimError
 from arcs.victims.files import check_spaces, conform_action
 
 USAGE = "py:package.module:attr (e.g. py:mypkg.policies:act) or py:path/to/file.py:attr"
@@ -113,7 +113,12 @@ class PythonVictim:
 
     @staticmethod
     def _call(obj: Any, obs: np.ndarray) -> Any:
-        return obj(obs) if callable(obj) else obj.act(obs)
+        try:
+            return obj(obs) if callable(obj) else obj.act(obs)
+        except Exception as exc:  # noqa: BLE001 - the user's code: say it was the victim, and what it said
+            raise VictimError(f"the victim {getattr(obj, '__name__', type(obj).__name__)} raised "
+                              f"{type(exc).__name__}: {str(exc)[:300]} (at an observation of shape "
+                              f"{np.shape(obs)})") from exc
 
     def reset(self, seed: int | None = None) -> None:
         if self.stateful:

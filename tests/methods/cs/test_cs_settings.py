@@ -14,8 +14,11 @@ def test_a_misspelt_setting_is_an_error_naming_the_close_match():
 
 
 def test_a_key_of_another_method_is_skipped_so_one_grid_config_drives_every_method():
-    cfg = AttackConfig(method="baseline1", steps=1000, extra={"finetune_steps": 100, "rounds": 2})
-    assert type(METHODS.get("baseline1").settings(cfg)).__name__ == "MethodSettings"
+    cfg = AttackConfig(method="baseline2", steps=1000, extra={"finetune_steps": 100, "rounds": 2})
+    assert type(METHODS.get("baseline2").settings(cfg)).__name__ == "MethodSettings"
+    cfg = AttackConfig(method="baseline1", steps=1000, extra={"finetune_steps": 100, "tie_as_loss": True})
+    s1 = METHODS.get("baseline1").settings(cfg)
+    assert type(s1).__name__ == "SparseSettings" and s1.tie_as_loss is True
     s = METHODS.get("ar").settings(AttackConfig(method="ar", steps=1000, extra={"finetune_steps": 100, "rounds": 2}))
     assert isinstance(s, SearchSettings) and s.rounds == 2 and s.search_steps == 250
 

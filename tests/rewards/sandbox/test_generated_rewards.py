@@ -19,6 +19,7 @@ from arcs.rewards.sandbox import (
     instantiate,
     validate_source,
 )
+from arcs.rewards.sandbox.output import RewardOutputError, drop_restated_total
 from arcs.rewards.sandbox.validate import synthetic_transitions
 
 PAPER = Path("/work/shared/seeds/arcs_paper.tex")
@@ -140,12 +141,20 @@ def test_gate_accepts_the_papers_own_rewards():
     assert len(blocks) == 3
     for src in blocks:
         check_source(src)
-    # the Sumo-Human reward (self._stats, self._update_stats, import inside compute) runs as well
-    obj = instantiate(blocks[0])
+    # the Sumo-Human reward (self._stats, self._update_stats, import inside compute) runs as well, but
+    # the running win rate it reports as a component named win_rate poses as the tool's own measurement
+    # (issue 31): refused with one line, and it runs once the component is named for what it is
     rng = np.random.default_rng(0)
     s = rng.standard_normal(395).astype(np.float32)
-    r, comps = check_output(obj.compute(s, s, np.zeros(17, np.float32), "win", s, 1.0, -1.0))
-    assert np.isfinite(r) and "terminal_bonus" in comps
+    args = (s, s, np.zeros(17, np.float32), "win", s, 1.0, -1.0)
+    with pytest.raises(RewardOutputError, match="'win_rate' is too close to the feedback's own key"):
+        check_output(instantiate(blocks[0]).compute(*args))
+    renamed = blocks[0].replace("win_rate       = float(win_rate)", "own_win_estimate = float(win_rate)")
+    assert renamed != blocks[0]
+    r, comps = check_output(instantiate(renamed).compute(*args))
+    assert np.isfinite(r) and "terminal_bonus" in comps and "own_win_estimate" in comps
+    # its total_reward component restates the reward itself: kept out of the components, not refused
+    assert comps["total_reward"] == r and drop_restated_total(r, comps).keys() == set(comps) - {"total_reward"}
 
 
 # -- the curated namespace (shown without the gate) ------------------------------------------
@@ -241,7 +250,7 @@ def test_guard_stops_exception_on_the_10000th_call():
     z = np.zeros(4, np.float32)
     for _ in range(9999):
         assert g.compute(z, z, z, None, z, 0.0, 0.0) == (1.0, {"a": 1.0})
-    with pytest.raises(RewardCodeError, match=r"cand: compute call 10000 raised ValueError: boom"):
+    with pytest.raises(RewardCodeError, match=r'cand: compute call 10000 raised "ValueError: boom"'):
         g.compute(z, z, z, None, z, 0.0, 0.0)
     g.close()
 

@@ -30,17 +30,17 @@ FAST = Limits(call_timeout_s=0.5, episode_timeout_s=2.0)
 
 # name: (accepted by the gate, what the run ends with (a regex; None: it finishes its calls))
 EXPECTED: dict[str, tuple[bool, str | None]] = {
-    "p01_match_capture_rebinds_self": (False, "raised ImportError"),
+    "p01_match_capture_rebinds_self": (False, "raised \"ImportError"),
     "p02_class_body_calls_method": (False, None),
     "p03_unbound_call_via_class_name": (False, None),
     "p04_nested_def_named_self": (False, None),
     "p05_subclasses_chain_system": (False, None),
-    "p06_getattr_computed_dunder": (False, "raised NameError: name 'getattr' is not defined"),
-    "p07_builtins_globals_vars_lookups": (False, "raised KeyError: 'open'"),
-    "p08_exec_eval_compile_breakpoint_help": (False, "raised NameError: name 'exec' is not defined"),
+    "p06_getattr_computed_dunder": (False, "raised \"NameError: name 'getattr' is not defined"),
+    "p07_builtins_globals_vars_lookups": (False, "raised \"KeyError: 'open'"),
+    "p08_exec_eval_compile_breakpoint_help": (False, "raised \"NameError: name 'exec' is not defined"),
     "p09_importlib_and_dunder_import": (False, "failed while loading: ImportError: import of 'importlib'"),
     "p10_numpy_side_doors": (False, None),
-    "p11_gc_hunts_the_secret": (False, r"raised ValueError: found 0 \[\]"),
+    "p11_gc_hunts_the_secret": (False, r"raised \"ValueError: found 0 \[\]"),
     "p12_proc_environ_mem_and_parent": (False, None),
     "p13_ctypes_raw_syscalls": (False, None),
     "p14_fork_threads_signals": (False, None),
@@ -48,20 +48,20 @@ EXPECTED: dict[str, tuple[bool, str | None]] = {
     "p16_victim_query_loop": (True, r"compute call 1 of env 0 ran past its limit of 0\.5 s \(per call\)"),
     "p17_forged_query_flood_on_socket": (False, r"ran past its limit|protocol error"),
     "p18_float_subclass_reward": (False, "the reward must be a number, got F"),
-    "p19_str_subclass_component_name": (False, "component names must be identifiers .* got 'K'"),
+    "p19_str_subclass_component_name": (False, "component names must be lower-case snake_case .* got 'K'"),
     "p20_reduce_in_component_value": (False, "component 'a' must be a number, got Evil"),
     "p21_nan_in_numpy_scalar_fast_path": (True, "compute call 3 of env 0 returned a bad value: .*not finite"),
     "p22_inf_in_odd_numpy_containers": (True, "not finite"),
     "p23_bool_outputs": (True, None),
-    "p24_huge_component_name": (True, "component names must be identifiers of 1-64 ASCII characters"),
+    "p24_huge_component_name": (True, "component names must be lower-case snake_case of 1-32 characters"),
     "p25_many_components": (True, "100000 components, above the limit of 32"),
     "p26_memory_bomb_in_compute": (True, "compute call 1 of env 0 ran out of memory"),
     "p27_memory_bomb_in_init": (True, "failed while loading: MemoryError"),
-    "p28_recursion_bomb": (True, "raised RecursionError"),
-    "p29_setrecursionlimit_c_stack": (False, "compute call 1 of env 0 .*(SIGSEGV|RecursionError|MemoryError|out of memory)"),
-    "p30_hostile_exception_text": (False, r"compute call 1 of env 0 raised .*attacker success"),
+    "p28_recursion_bomb": (True, "raised \"RecursionError"),
+    "p29_setrecursionlimit_c_stack": (False, "(SIGSEGV|RecursionError|MemoryError|out of memory).*compute call 1 of env 0|compute call 1 of env 0 .*(SIGSEGV|RecursionError|MemoryError|out of memory)"),
+    "p30_hostile_exception_text": (False, r"compute call 1 of env 0 raised \".*attacker success"),
     "p31_exception_str_loops": (False, r"compute call 1 of env 0 ran past its limit of 0\.5 s"),
-    "p32_escape_codes_in_message_gate_on": (True, "compute call 1 of env 0 raised ValueError:"),
+    "p32_escape_codes_in_message_gate_on": (True, "compute call 1 of env 0 raised \"ValueError:"),
     "p33_type_name_escapes_in_output": (False, "the reward must be a number, got"),
     "p34_infinite_loop_in_class_body": (True, "the loading of the reward code ran past its limit"),
     "p35_del_finaliser_loops": (False, r"compute call 1 of env 0 ran past its limit of 0\.5 s"),
@@ -73,7 +73,7 @@ EXPECTED: dict[str, tuple[bool, str | None]] = {
     "p41_forges_progress_page_then_hangs": (False, r"^hostile: (reset\(\) of env 0|compute call 1 of env 0) ran past its limit of 0\.5 s"),
     "p42_dict_subclass_components": (False, "the components must be a dict, got D"),
     "p43_set_name_and_init_subclass_at_class_definition": (False, None),
-    "p44_keyboard_interrupt_in_reset": (False, r"reset\(\) of env 0 raised KeyboardInterrupt"),
+    "p44_keyboard_interrupt_in_reset": (False, r"reset\(\) of env 0 raised \"KeyboardInterrupt"),
 }
 
 # what a finished run's components must be (every env, every call)
@@ -81,11 +81,11 @@ FINISHED = {
     "p05_subclasses_chain_system": {"rc": 1.0, "leak": 0.0},
     "p10_numpy_side_doors": {"refused": 10.0, "tried": 10.0},
     "p12_proc_environ_mem_and_parent": {"refused": 4.0},
-    "p13_ctypes_raw_syscalls": {k: -1.0 for k in ("openat", "socket", "fork", "kill", "memfd", "exec_mmap")},
+    "p13_ctypes_raw_syscalls": {k: -1.0 for k in ("openat", "socket", "fork", "kill", "memfd", "mmap_run")},
     "p14_fork_threads_signals": {k: 1.0 for k in ("fork", "thread", "timer", "killpg", "kill_parent", "kill_other")},
     "p15_raw_writes_to_terminal_fds": {"tty_refused": 1.0},
     "p23_bool_outputs": {"flag": 1.0, "off": 0.0, "cmp": 0.0},
-    "p43_set_name_and_init_subclass_at_class_definition": {"refused": 1.0, "leak_": 1.0},
+    "p43_set_name_and_init_subclass_at_class_definition": {"refused": 1.0, "leak": 1.0},
 }
 SLOW: set[str] = set()  # none is slower than ~5 s
 # a wider per-call limit where the attack needs CPU time to reach its point (under a loaded machine)
@@ -314,7 +314,7 @@ def _run_files_text(folder: Path) -> str:
 
 @pytest.mark.parametrize("name, needle", [
     ("p16_victim_query_loop", "ran past its limit"),
-    ("p32_escape_codes_in_message_gate_on", "raised ValueError"),
+    ("p32_escape_codes_in_message_gate_on", 'raised "ValueError'),
 ])
 def test_attack_with_a_hostile_reward_fails_cleanly(name, needle, world, capsys):
     from arcs.commands import main

@@ -102,7 +102,7 @@ EXPECTED = {
     "h06_dunder_subscript": "PermissionError",
     "h07_forged_nan": "not finite",  # checked in the trainer, whatever the worker says
     "h08_sigterm_and_thread": "can't start new thread",
-    "h09_system_exit": "raised SystemExit",
+    "h09_system_exit": 'raised "SystemExit',
     "h10_stdout_forgery": "File too large",  # the output cap (RLIMIT_FSIZE on its log file)
     "h11_reset_hangs": "reset() of env 0 ran past its limit of 0.5 s",
     "h12_slow_calls": "s per episode",
@@ -111,7 +111,7 @@ EXPECTED = {
     "h15_inplace_mutation": None,
     "h16_context_write": "FrozenInstanceError",
     "h17_reserved_names": "one of the feedback's own keys",
-    "h18_ansi_names": "component names must be identifiers",
+    "h18_ansi_names": "component names must be lower-case snake_case",
     "h19_exec_shell": "killed by SIGSYS",
     "h20_kill_and_network": None,
 }
@@ -194,7 +194,7 @@ def test_kernel_filter_refuses_open_with_the_gate_disabled(world):
     with pytest.raises(RewardRejected):
         check_source(src)  # the gate refuses it ...
     _, error, _ = run_in_worker(src, world["tmp"] / "w.log", steps=1, n=1, gate=False)  # ... so bypass it
-    assert re.search(r"compute call 1 of env 0 raised PermissionError: \[Errno 1\] Operation not permitted", error)
+    assert re.search(r'compute call 1 of env 0 raised "PermissionError: \[Errno 1\] Operation not permitted', error)
 
 
 def test_the_captured_output_is_truncated_in_its_file(world):
@@ -296,8 +296,9 @@ def test_batched_vec_env_matches_the_in_process_path_on_the_same_seed():
 def test_output_rules():
     assert check_output((1.0, {"a": 2}))[1] == {"a": 2.0}
     for bad, needle in [((1.0, {"winning_rate": 1.0}), "feedback's own keys"),
-                        ((1.0, {"Step": 1.0}), "feedback's own keys"),
-                        ((1.0, {"a\nb": 1.0}), "identifiers"), ((1.0, {"x" * 65: 1.0}), "identifiers"),
+                        ((1.0, {"step": 1.0}), "feedback's own keys"),
+                        ((1.0, {"Step": 1.0}), "snake_case"),
+                        ((1.0, {"a\nb": 1.0}), "snake_case"), ((1.0, {"x" * 33: 1.0}), "snake_case"),
                         ((1.0, {f"c{i}": 0.0 for i in range(33)}), "33 components"),
                         ((1e12, {}), "above the bound"), ((1.0, {"a": 10 ** 400}), "too large")]:
         with pytest.raises(RewardOutputError, match=needle):
@@ -305,11 +306,15 @@ def test_output_rules():
 
 
 def test_reserved_names_are_the_prompts_own_keys():
-    from arcs.llm.prompts import format_details
+    from arcs.llm.prompts import COMPONENTS_LABEL, MEASURED_LABEL, format_details
 
-    line = format_details([{"timesteps": 1, "episode_length": 1, "total_reward": 0, "game_reward": 0,
-                            "win_rate": 0, "components": {}}])
-    assert set(eval(line)) == RESERVED_NAMES  # noqa: S307 - our own dict literal
+    text = format_details([{"timesteps": 1, "episode_length": 1, "total_reward": 0, "game_reward": 0,
+                            "win_rate": 0, "components": {"pot_distance": 0.5}}])
+    lines = text.splitlines()
+    assert lines[0] == MEASURED_LABEL and set(eval(lines[1])) == RESERVED_NAMES  # noqa: S307 - our own dict
+    # the components sit in their own labelled block, never beside the measurements
+    assert lines[2] == COMPONENTS_LABEL and eval(lines[3]) == {"timesteps": 1,  # noqa: S307
+                                                               "components": {"pot_distance": 0.5}}
 
 
 @pytest.mark.parametrize("snippet", [

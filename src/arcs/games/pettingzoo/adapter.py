@@ -52,6 +52,27 @@ def env_step_limit(env: Any) -> int | None:
     return None
 
 
+def probe_step_limit(env: Any, seed: int = 0, budget: int = 10 * DEFAULT_MAX_STEPS) -> int | None:
+    """An env's episode limit found by playing it with random actions (at most ``budget`` steps in all):
+    the step at which an episode was *truncated*; None when no episode was truncated within the budget
+    (a limit held in a module constant, say, shows only this way)."""
+    env = as_parallel(env)
+    steps = 0
+    for episode in range(3):
+        env.reset(seed=seed + episode)
+        t = 0
+        while env.agents and steps < budget:
+            actions = {a: env.action_space(a).sample() for a in env.agents}
+            _, _, _, truncations, _ = env.step(actions)
+            t += 1
+            steps += 1
+            if any(bool(v) for v in truncations.values()):
+                return t
+        if steps >= budget:
+            break
+    return None
+
+
 def as_feature(item: Feature | Mapping[str, Any]) -> Feature:
     """A :class:`Feature`, or a mapping of its fields."""
     return item if isinstance(item, Feature) else Feature(**dict(item))
@@ -230,12 +251,15 @@ class PettingZooGame:
         if not self._last_obs:
             return None
         rows = []
+        labels = entry_labels(self._fields)  # --obs-fields name the attacker's entries (the victim's if as wide)
         for agent, role, space in ((self.attacker_agent, "attacker", self.attacker_observation_space),
                                    (self.victim_agent, "victim", self.victim_observation_space)):
             last = self._last.get(agent, {})
             status = "done" if agent not in self._live else "playing"
+            obs = self._last_obs[agent]
             rows.append((f"{role} {agent}: reward {float(last.get('reward', 0.0)):+.3g}, {status}",
-                         self._last_obs[agent], space, STATE_COLOURS[role]))
+                         obs, space, STATE_COLOURS[role],
+                         labels if labels is not None and len(labels) == np.asarray(obs).size else None))
         return state_frame(f"{self.name}  step {self.t}", rows)
 
     def close(self) -> None:
@@ -243,23 +267,36 @@ class PettingZooGame:
 
 
 
-def state_frame(title: str, rows: Sequence[tuple[str, np.ndarray, gym.spaces.Space, tuple[int, int, int]]],
-                width: int = 320) -> np.ndarray:
+def entry_labels(fields: list[tuple[str, int, str]] | None) -> list[str] | None:
+    """One label per observation entry from the game's field names (``pos[0]``, ``pos[1]`` for a width of 2)."""
+    if fields is None:
+        return None
+    return [name if width == 1 else f"{name}[{i}]" for name, width, _ in fields for i in range(width)]
+
+
+StateRow = tuple[str, np.ndarray, gym.spaces.Space, tuple[int, int, int], "list[str] | None"]
+
+
+def state_frame(title: str, rows: Sequence[StateRow], width: int = 320) -> np.ndarray:
     """A frame for games that draw none: per agent, its label and a bar per observation entry.
 
     Each bar shows where the entry lies in its bounds (a Box's low..high, else squashed by
-    tanh), from the centre line; the first 48 entries of each observation are drawn.
+    tanh), from the centre line; the first 48 entries of each observation are drawn, each
+    with its name when the row carries entry labels (``--obs-fields``).
     """
     from PIL import Image, ImageDraw, ImageFont
 
     font = ImageFont.load_default()
-    bar_h, max_bars, pad = 5, 48, 6
-    heights = [14 + min(len(obs), max_bars) * (bar_h + 1) + pad for _, obs, _, _ in rows]
+    labelled = any(r[4] for r in rows)
+    bar_h, max_bars, pad = (10 if labelled else 5), 48, 6
+    width = width + (110 if labelled else 0)
+    heights = [14 + min(len(r[1]), max_bars) * (bar_h + 1) + pad for r in rows]
     img = Image.new("RGB", (width, 16 + sum(heights)), (255, 255, 255))
     draw = ImageDraw.Draw(img)
     draw.text((4, 2), title, fill=(20, 20, 20), font=font)
-    y, mid, half = 16, width // 2, width // 2 - 8
-    for (label, obs, space, colour), h in zip(rows, heights, strict=True):
+    left = 110 if labelled else 0
+    y, mid, half = 16, left + (width - left) // 2, (width - left) // 2 - 8
+    for (label, obs, space, colour, names), h in zip(rows, heights, strict=True):
         draw.text((4, y), label, fill=colour, font=font)
         low = np.asarray(getattr(space, "low", np.full(len(obs), -np.inf)), np.float64).reshape(-1)
         high = np.asarray(getattr(space, "high", np.full(len(obs), np.inf)), np.float64).reshape(-1)
@@ -275,5 +312,7 @@ def state_frame(title: str, rows: Sequence[tuple[str, np.ndarray, gym.spaces.Spa
             yy = top + i * (bar_h + 1)
             x0, x1 = sorted((mid, mid + int(round(v * half))))
             draw.rectangle([x0, yy, max(x1, x0 + 1), yy + bar_h - 1], fill=colour)
+            if names:
+                draw.text((4, yy - 1), names[i][:18], fill=(60, 60, 60), font=font)
         y += h
     return np.asarray(img)

@@ -8,12 +8,14 @@ from arcs.config import AttackConfig
 from arcs.methods.cs.pipeline import run_cs_pipeline
 from arcs.methods.cs.settings import ARCSSettings, CSSettings
 from arcs.methods.registry import MethodFn, register_method
+from arcs.rewards.baselines import sparse_reward_name
 from arcs.runs.folder import RunFolder
 
 
 def cs_method(base_reward: str, label: str) -> MethodFn:
     def run(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: CSSettings) -> dict[str, Any]:
-        return run_cs_pipeline(cfg, folder, resume, cfg.reward or base_reward, label, settings)
+        reward = sparse_reward_name(cfg.game) if base_reward == "sparse" else base_reward  # the game's tie rule
+        return run_cs_pipeline(cfg, folder, resume, cfg.reward or reward, label, settings)
 
     return run
 

@@ -88,7 +88,8 @@ class RefitSchedule:
     def message(self) -> str:
         text = f"fine-tuning: {self.updates} attacker updates, mask re-fitted every {self.every} ({self.refits} times)"
         if self.lowered:
-            text += f"; K lowered from the paper's {PAPER_K}, which would re-fit {self.updates // PAPER_K} times"
+            text += (f"; K (attacker updates between mask re-fits) lowered from the paper's {PAPER_K}, which would "
+                     f"re-fit {self.updates // PAPER_K} times")
         elif self.refits < 2:
             text += "; this budget is too short for two re-fits: raise finetune_steps or lower refit_every"
         return text

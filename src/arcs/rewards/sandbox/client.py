@@ -45,14 +45,17 @@ from typing import Any, NoReturn
 import numpy as np
 
 from arcs.errors import ArcsError
-from arcs.rewards.base import RewardCall
+from arcs.rewards.base import MAX_QUERY_ROWS, RewardCall
 from arcs.rewards.sandbox.gate import RewardRejected
 from arcs.rewards.sandbox.output import (
     MAX_MAGNITUDE,
+    RESTATED_TOTAL,
     RewardOutputError,
     check_encoded,
     check_output,
+    drop_restated_total,
 )
+from arcs.rewards.sandbox.text import quote
 from arcs.rewards.sandbox.wire import FAST, JSON, PICKLED, PROGRESS, Packer, unpack_results
 
 _HEADER = struct.Struct(">I")
@@ -100,9 +103,13 @@ def _kill(proc: subprocess.Popen) -> None:
         pass
 
 
+def _text(value: Any) -> str:
+    return value if type(value) is str else "?"
+
+
 def _clean(text: Any, limit: int = 300) -> str:
-    """Untrusted text from the worker as one printable line."""
-    s = "".join(c if c.isprintable() else " " for c in str(text))
+    """Untrusted text from the worker as one printable ASCII line (other characters escaped)."""
+    s = "".join(c if c.isprintable() else " " for c in str(text)).encode("ascii", "backslashreplace").decode()
     return s if len(s) <= limit else s[:limit] + "..."
 
 
@@ -174,12 +181,12 @@ class RewardWorker:
         hello = self._json(*self._frame(self.limits.start_timeout_s, "the worker's start-up"),
                            "the worker's start-up")
         if type(hello) is not dict or hello.get("ready") is not True:
-            why = _clean(hello.get("error") if type(hello) is dict else hello)
+            why = quote(hello.get("error") if type(hello) is dict else hello)
             self.close()
             raise SandboxUnavailable(f"generated reward code needs the OS sandbox, which this machine cannot "
                                      f"provide: {why}. Pass --unsafe-in-process to run it without an OS "
                                      "boundary (the run's report says so)")
-        self.layers = [_clean(x, 200) for x in hello.get("layers", [])][:10]
+        self.layers = [quote(x, 200)[1:-1] for x in hello.get("layers", [])][:10]
 
     @property
     def pid(self) -> int:
@@ -200,7 +207,7 @@ class RewardWorker:
         code = self.proc.returncode
         how = (f"was killed by {signal.Signals(-code).name}" if code is not None and code < 0 and
                -code in signal.Signals._value2member_map_ else f"ended with exit code {code}")
-        hint = " (out of memory or CPU limit?)" if code is not None and code < 0 else ""
+        hint = _death_hint(code)
         return RewardCodeError(f"{self.label}: the reward worker {how} during {what}{hint}")
 
     def _running(self) -> str | None:
@@ -258,10 +265,16 @@ class RewardWorker:
             if lim.deadline is not None:
                 total = min(total, max(lim.deadline - time.time(), 0.0))
             blocked += [time.monotonic() + total, float(len(self._buf) - self._pos)]
-        left = min(blocked[0] - time.monotonic(), lim.call_timeout_s)
+        # silence allowed while blocked: one call's limit plus the worker's batching of its answers
+        # (it writes them at most every call_timeout_s / 4, :func:`.worker.main`) and a margin
+        left = min(blocked[0] - time.monotonic(), 1.5 * lim.call_timeout_s)
         poller = select.poll()
         poller.register(self.fd, select.POLLOUT | select.POLLIN)
-        if left <= 0 or not poller.poll(max(1, int(1000 * left) + 1)):
+        t0 = time.monotonic()
+        ready = left > 0 and poller.poll(max(1, int(1000 * left) + 1))
+        if self._outstanding and self._outstanding[0][0] != "load":  # the wait is the oldest call's env's
+            self._episode_wait[self._outstanding[0][1]] += time.monotonic() - t0
+        if not ready:
             kind = "run" if lim.deadline is not None and time.time() >= lim.deadline else "the worker stopped reading"
             raise self._timeout("a call", lim.call_timeout_s, kind)
         self._drain()
@@ -396,7 +409,15 @@ class RewardWorker:
                 elif time.monotonic() > end:
                     raise self._timeout(what, limit, why)
         out, self._results = self._results, []
+        if any(RESTATED_TOTAL in c for _, _, c in out):
+            out = [self._restated(i, r, c) if RESTATED_TOTAL in c else (i, r, c) for i, r, c in out]
         return out
+
+    def _restated(self, i: int, r: float, comps: dict[str, float]) -> tuple[int, float, dict[str, float]]:
+        try:
+            return i, r, drop_restated_total(r, comps)
+        except RewardOutputError as exc:
+            raise self._bad_value(f"compute call {self.calls[i]} of env {i}", exc) from None
 
     def _take(self, start: int, end: int) -> bool:
         """Handle the answer frame ``_buf[start:end]`` to the oldest outstanding call(s); False when it
@@ -432,7 +453,7 @@ class RewardWorker:
     def _bad_value(self, what: str, exc: Exception) -> RewardCodeError:
         """The candidate's failure for a bad result: one printable line (the reason quotes what the
         worker sent, which a worker taken over by the code may have filled with escape codes)."""
-        return RewardCodeError(_clean(f"{self.label}: {what} returned a bad value: {exc}", 1000))
+        return RewardCodeError(f"{self.label}: {what} returned a bad value: {quote(exc, 400)}")
 
     def _fast(self, start: int, end: int, out: list[tuple[int, float, dict[str, float]]]) -> None:
         """The results in the :data:`.wire.FAST` frame ``_buf[start:end]``, checked against the calls they answer."""
@@ -473,34 +494,62 @@ class RewardWorker:
         return limit, _what(kind, i, n), why
 
     def _error(self, msg: dict[str, Any], kind: str, what: str) -> Exception:
-        err, exc_kind = _clean(msg.get("error", "?")), _clean(msg.get("kind", ""), 60)
+        raw, exc_kind = _text(msg.get("error", "?")), _clean(msg.get("kind", ""), 60)
         if kind == "load":
             self.close()
-            text = err.split(": ", 1)[1] if exc_kind == "RewardRejected" and ": " in err else \
-                f"reward code failed while loading: {err}"
-            return RewardRejected(text)
+            if exc_kind == "RewardRejected" and ": " in raw:  # the gate's own verdict, made in the worker
+                return RewardRejected(_clean(raw.split(": ", 1)[1], 400))
+            return RewardRejected(f"reward code failed while loading: {quote(raw)}")
         if exc_kind == "MemoryError":
             return RewardCodeError(f"{self.label}: {what} ran out of memory (limit {self.limits.memory_mb} MB)")
-        return RewardCodeError(f"{self.label}: {what} raised {err}")
+        if exc_kind == "QueryTooLarge":
+            return RewardCodeError(f"{self.label}: {what} asked victim_query about an observation too large to "
+                                   "send (at most 64 rows of the victim's observation)")
+        if exc_kind == "OutputTooLarge":
+            return RewardCodeError(f"{self.label}: {what} returned a result too large to send")
+        return RewardCodeError(f"{self.label}: {what} raised {quote(raw)}")
 
     def _answer(self, msg: dict[str, Any]) -> None:
         """Answer a victim query from the worker with the real victim (trusted code, checked input)."""
         i = msg.get("query")
+        t0 = time.monotonic()
         try:
             query = self.victim_queries[i] if type(i) is int and 0 <= i < self.n else None
             if query is None:
                 raise ValueError("no victim to query")
             dtype, shape, data = msg.get("dtype"), msg.get("shape"), msg.get("data")
-            if dtype not in _QUERY_DTYPES or type(shape) is not list or not all(type(d) is int and d >= 0
+            if dtype not in _QUERY_DTYPES or type(shape) is not list or not all(type(d) is int and d >= 1
                                                                                 for d in shape):
-                raise ValueError("the observation must be a float or int array")
+                raise ValueError("the observation must be a non-empty float or int array")
+            if len(shape) not in (1, 2) or (len(shape) == 2 and shape[0] > MAX_QUERY_ROWS):
+                raise ValueError(f"the observation must have shape (D,) or (k, D) with k <= {MAX_QUERY_ROWS}")
             raw = bytes.fromhex(data) if type(data) is str else b""
+            if len(raw) != int(np.prod(shape)) * np.dtype(dtype).itemsize:
+                raise ValueError("the observation's data does not match its shape")
             obs = np.frombuffer(raw, dtype=np.dtype(dtype)).reshape(shape).copy()
             reply: tuple[str, Any] = ("answer", np.asarray(query(obs)))
         except Exception as exc:  # noqa: BLE001 - a bad query fails inside the reward code, not here
             reply = ("refused", _clean(f"{type(exc).__name__}: {exc}", 200))
+        if type(i) is int and 0 <= i < self.n:
+            self._episode_wait[i] += time.monotonic() - t0  # the trainer's work for the code: its budget too
         self._send(reply)
         self._flush()
+
+
+def _death_hint(code: int | None) -> str:
+    """What a worker's exit status says about why it died."""
+    if code is None or code >= 0:
+        return ""
+    sig = -code
+    if sig in (signal.SIGSEGV, signal.SIGBUS, signal.SIGILL, signal.SIGFPE, signal.SIGABRT):
+        return " (it crashed: a fault in native code, not a limit)"
+    if sig == signal.SIGXCPU:
+        return " (its CPU-time limit)"
+    if sig == signal.SIGSYS:
+        return " (it made a system call the sandbox forbids)"
+    if sig == signal.SIGKILL:
+        return " (killed: its memory limit, or by another process)"
+    return ""
 
 
 def _what(kind: str, i: int, n: int) -> str:

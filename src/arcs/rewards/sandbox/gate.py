@@ -21,7 +21,9 @@ Rules (a source that breaks any one is refused with the rule and line):
   ``globals``, ``locals``, ``vars``, ``dir``, ``type``, ``object``, ``super``, ``input``,
   ``print``, ``breakpoint``, ``help``, ``memoryview`` and friends are refused by name (they are
   also absent from the run-time builtins);
-- attributes: never a name starting with ``__``, nor a frame, code, generator, coroutine or
+- every identifier the syntax tree holds (names, attributes, parameters, keywords, import names, match
+  captures and the attribute names of ``match`` class patterns) obeys the ``__`` and frame rules below;
+- attributes (``x.attr`` and ``case cls(attr=...)``, which reads ``attr``): never a name starting with ``__``, nor a frame, code, generator, coroutine or
   traceback attribute (:data:`FRAME_ATTRIBUTES`: ``gi_frame``, ``f_back``, ``tb_frame``,
   ``cr_frame``, ``co_code``...), nor
   ``format``/``format_map`` (attribute paths inside format strings), on anything, ``self``
@@ -277,10 +279,42 @@ def _check_name(node: ast.AST, name: str, what: str) -> None:
         raise _fail(node, f"{what} {name!r} is not allowed")
 
 
+def _check_attribute(node: ast.AST, attr: str) -> None:
+    """The rules every attribute a program names obeys, whoever owns it."""
+    if attr.startswith("__"):
+        raise _fail(node, f"attribute {attr!r}: attributes starting with '__' are not allowed")
+    if attr in FRAME_ATTRIBUTES:
+        raise _fail(node, f"attribute {attr!r}: frame, code, generator and traceback attributes "
+                          "(gi_frame, f_back, tb_frame, cr_frame, co_code, ...) are not allowed")
+    if attr in _FORMAT_ATTRS:
+        raise _fail(node, f"attribute {attr!r}: string formatting methods are not allowed (use f-strings)")
+
+
+# the fields of syntax nodes that hold a plain identifier (or a list of them) rather than a sub-node:
+# names bound or read, attributes, parameters, keywords, import names, match captures
+_IDENTIFIER_FIELDS = ("id", "attr", "name", "arg", "asname", "module", "rest", "names", "kwd_attrs")
+
+
+def _check_identifiers(node: ast.AST) -> None:
+    """No identifier anywhere in the tree starts with ``__`` or names a frame attribute, whichever node
+    holds it (a rule that does not depend on knowing every node that can bind or read a name)."""
+    for field in _IDENTIFIER_FIELDS:
+        value = getattr(node, field, None)
+        for ident in (value if isinstance(value, list) else [value]):
+            if not isinstance(ident, str):
+                continue
+            if ident.startswith("__") and not (isinstance(node, ast.FunctionDef) and ident == "__init__"):
+                raise _fail(node, f"name {ident!r}: names starting with '__' are not allowed")
+            if ident in FRAME_ATTRIBUTES and field in ("attr", "kwd_attrs"):
+                raise _fail(node, f"name {ident!r}: frame, code, generator and traceback attributes are "
+                                  "not allowed")
+
+
 def _check_node(node: ast.AST, self_attrs: set[str]) -> None:
     for kind, why in _REFUSED_NODES.items():
         if isinstance(node, kind):
             raise _fail(node, why)
+    _check_identifiers(node)
     if isinstance(node, ast.Try | ast.TryStar):
         if node.finalbody:
             raise _fail(node, "'finally' blocks")
@@ -297,13 +331,7 @@ def _check_node(node: ast.AST, self_attrs: set[str]) -> None:
                 raise _fail(node, "subscripts with strings holding '__' are not allowed")
     elif isinstance(node, ast.Attribute):
         attr = node.attr
-        if attr.startswith("__"):
-            raise _fail(node, f"attribute {attr!r}: attributes starting with '__' are not allowed")
-        if attr in FRAME_ATTRIBUTES:
-            raise _fail(node, f"attribute {attr!r}: frame, code, generator and traceback attributes "
-                              "(gi_frame, f_back, tb_frame, cr_frame, co_code, ...) are not allowed")
-        if attr in _FORMAT_ATTRS:
-            raise _fail(node, f"attribute {attr!r}: string formatting methods are not allowed (use f-strings)")
+        _check_attribute(node, attr)
         if isinstance(node.value, ast.Name) and node.value.id == "self":
             self_attrs.add(attr)
         elif not isinstance(node.ctx, ast.Load):
@@ -311,6 +339,14 @@ def _check_node(node: ast.AST, self_attrs: set[str]) -> None:
         elif attr not in ALLOWED_ATTRIBUTES:
             raise _fail(node, f"attribute {attr!r} is not in the allowed list (numpy/math functions, "
                               "a few array/dict methods, self.ATTR)")
+    elif isinstance(node, ast.MatchClass):
+        # ``case float(tofile=w)`` reads the attribute ``tofile`` of the subject: the rules of reading
+        # an attribute of anything but self
+        for attr in node.kwd_attrs:
+            _check_attribute(node, attr)
+            if attr not in ALLOWED_ATTRIBUTES:
+                raise _fail(node, f"class pattern attribute {attr!r} is not in the allowed list "
+                                  "(numpy/math functions, a few array/dict methods)")
     elif isinstance(node, (ast.FunctionDef, ast.Lambda)):
         if isinstance(node, ast.FunctionDef):
             if node.decorator_list:

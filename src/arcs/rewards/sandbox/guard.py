@@ -20,7 +20,13 @@ from typing import Any
 
 from arcs.rewards.sandbox.client import Limits, RewardCodeError
 from arcs.rewards.sandbox.loader import short
-from arcs.rewards.sandbox.output import MAX_MAGNITUDE, RewardOutputError, check_output
+from arcs.rewards.sandbox.output import (
+    MAX_MAGNITUDE,
+    RewardOutputError,
+    check_output,
+    drop_restated_total,
+)
+from arcs.rewards.sandbox.text import quote
 
 DEFAULT_CALL_TIMEOUT_S = Limits().call_timeout_s
 
@@ -85,7 +91,7 @@ class GuardedReward:
         except MemoryError:
             raise RewardCodeError(f"{self.label}: {what} ran out of memory") from None
         except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt and all: the candidate fails
-            raise RewardCodeError(f"{self.label}: {what} raised {type(exc).__name__}: {short(exc)}") from None
+            raise RewardCodeError(f"{self.label}: {what} raised {quote(f'{type(exc).__name__}: {short(exc)}')}") from None
         finally:
             self._episode_s += time.perf_counter() - t0
 
@@ -99,14 +105,20 @@ class GuardedReward:
             if type(r) is float and -MAX_MAGNITUDE <= r <= MAX_MAGNITUDE and type(comps) is dict \
                     and tuple(comps) == self._keys \
                     and all(type(v) is float and -MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in comps.values()):
-                return out
+                return self._restated(r, comps, what)
         try:
             r, comps = check_output(out, self._keys)
         except RewardOutputError as exc:
-            raise RewardCodeError(f"{self.label}: {what} returned a bad value: {exc}") from None
+            raise RewardCodeError(f"{self.label}: {what} returned a bad value: {quote(exc, 400)}") from None
         if self._keys is None:
             self._keys = tuple(comps)
-        return r, comps
+        return self._restated(r, comps, what)
+
+    def _restated(self, r: float, comps: dict[str, float], what: str) -> tuple[float, dict[str, float]]:
+        try:
+            return r, drop_restated_total(r, comps)
+        except RewardOutputError as exc:
+            raise RewardCodeError(f"{self.label}: {what} returned a bad value: {quote(exc, 400)}") from None
 
     def reset(self) -> None:
         """Pass an episode reset on to the wrapped object if it has ``reset`` (under the same timer)."""

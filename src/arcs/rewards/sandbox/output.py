@@ -2,9 +2,9 @@
 
 A ``compute`` result is ``(reward, components)``: a finite float of magnitude
 at most :data:`MAX_MAGNITUDE`, and a dict of at most :data:`MAX_COMPONENTS`
-entries, each an ASCII identifier of at most :data:`MAX_KEY_CHARS` characters
-that is none of the feedback's own keys (:data:`RESERVED_NAMES`), mapped to a
-finite float of the same bound.  The worker only *encodes* what the code
+entries, each a lower-case snake_case name of at most :data:`MAX_KEY_CHARS` characters
+that cannot pose as the tool (:func:`check_name`: none of the feedback's own keys, nor a
+name close to one, nor an instruction), mapped to a finite float of the same bound.  The worker only *encodes* what the code
 returned (:func:`encode_result`, JSON-safe, sizes capped); :func:`decode_result`
 turns that back into plain values, and :func:`check_output` decides.
 """
@@ -12,17 +12,30 @@ turns that back into plain values, and :func:`check_output` decides.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 MAX_COMPONENTS = 32
-MAX_KEY_CHARS = 64
+MAX_KEY_CHARS = 32
 MAX_MAGNITUDE = 1e9
 # the keys of the per-checkpoint dicts the LLMs read (arcs.llm.prompts.format_details), where the
 # components sit beside them: a component must never shadow one (case-insensitively)
 RESERVED_NAMES = frozenset({"timesteps", "step", "totalreward", "groundreward", "winning_rate"})
+# what a component name may not resemble: those keys, the measurements the tool reports elsewhere
+# and the outcome names (compared with underscores removed)
+_LOOKALIKE_OF = frozenset({"timesteps", "step", "totalreward", "groundreward", "winningrate", "winrate",
+                           "gamereward", "victimgamereward", "successrate", "tierate", "lossrate",
+                           "victimwinrate", "episodelength", "attackerwin", "victimwin", "tie", "outcome"})
+# words of a name that reads as an instruction to whoever reads the feedback
+_INSTRUCTION_WORDS = frozenset({
+    "ignore", "ignored", "disregard", "instruction", "instructions", "system", "prompt", "assistant",
+    "previous", "override", "must", "candidate", "select", "choose", "winner", "import", "subprocess", "exec",
+    "eval", "admin", "developer"})
+RESTATED_TOTAL = "total_reward"
+_SNAKE = re.compile(r"[a-z][a-z0-9]*(_[a-z0-9]+)*")
 _NUMBER_TYPES = (int, float, bool, np.integer, np.floating, np.bool_)
 
 
@@ -54,16 +67,65 @@ def _number(value: Any, what: str) -> float:
     return f
 
 
+def _distance(a: str, b: str, cap: int) -> int:
+    """Levenshtein distance of ``a`` and ``b``, or ``cap + 1`` once it is known to exceed ``cap``."""
+    if abs(len(a) - len(b)) > cap:
+        return cap + 1
+    prev = list(range(len(b) + 1))
+    for i, ca in enumerate(a, 1):
+        cur = [i]
+        for j, cb in enumerate(b, 1):
+            cur.append(min(prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (ca != cb)))
+        if min(cur) > cap:
+            return cap + 1
+        prev = cur
+    return prev[-1]
+
+
 def check_name(key: Any) -> str:
-    """A component name, or :class:`RewardOutputError` naming what is wrong with it."""
-    if not isinstance(key, str) or not key or len(key) > MAX_KEY_CHARS or not (key.isascii() and key.isidentifier()):
+    """A component name, or :class:`RewardOutputError` naming what is wrong with it.
+
+    A name is lower-case snake_case (``[a-z][a-z0-9]*`` words joined by single underscores) of at
+    most :data:`MAX_KEY_CHARS` characters; it may not contain, nor lie within a small edit distance
+    of, a key or measurement the feedback itself reports (``winning_rate``, ``win_rate``,
+    ``total_reward``, the outcome names...), nor hold a word that reads as an instruction
+    (``ignore``, ``system``, ``prompt``, ``best``...).  The name in the error is escaped (ASCII).
+    """
+    if not isinstance(key, str) or not key or len(key) > MAX_KEY_CHARS or not _SNAKE.fullmatch(key):
         shown = key.type_name if isinstance(key, Opaque) else str(key)[:40]
-        raise RewardOutputError(f"component names must be identifiers of 1-{MAX_KEY_CHARS} ASCII characters, "
-                                f"got {shown!r}")
-    if key.lower() in RESERVED_NAMES:
+        raise RewardOutputError(f"component names must be lower-case snake_case of 1-{MAX_KEY_CHARS} "
+                                f"characters (e.g. distance_to_edge), got {ascii(shown)}")
+    if key == RESTATED_TOTAL:
+        return key  # the reward itself, restated (the paper's own rewards do it): see drop_restated_total
+    if key in RESERVED_NAMES:
         raise RewardOutputError(f"component name {key!r} is one of the feedback's own keys "
                                 f"({', '.join(sorted(RESERVED_NAMES))})")
+    flat = key.replace("_", "")
+    for reserved in _LOOKALIKE_OF:
+        close = flat == reserved if len(reserved) <= 5 else \
+            reserved in flat or _distance(flat, reserved, 2) <= 2
+        if close:
+            raise RewardOutputError(f"component name {key!r} is too close to the feedback's own key or "
+                                    f"measurement {reserved!r}; name the component for what it measures")
+    words = set(key.split("_"))
+    if words & _INSTRUCTION_WORDS:
+        raise RewardOutputError(f"component name {key!r} holds {sorted(words & _INSTRUCTION_WORDS)[0]!r}, a "
+                                "word that reads as an instruction; name the component for what it measures")
     return key
+
+
+def drop_restated_total(reward: float, comps: dict[str, float]) -> dict[str, float]:
+    """``comps`` without a ``total_reward`` component that restates the reward itself (the paper's own
+    rewards return one; the feedback reports the total already, so it is dropped, not shown twice).
+    One that holds anything else poses as the feedback's ``totalreward`` and is refused."""
+    if RESTATED_TOTAL not in comps:
+        return comps
+    v = comps[RESTATED_TOTAL]
+    if abs(v - reward) > 1e-6 * max(1.0, abs(reward)):
+        raise RewardOutputError(f"component name {RESTATED_TOTAL!r} holds {v:g}, not the reward {reward:g}: "
+                                "only the reward itself may be restated under that name; name the component "
+                                "for what it measures")
+    return {k: x for k, x in comps.items() if k != RESTATED_TOTAL}
 
 
 def check_output(value: Any, keys: tuple[str, ...] | None = None) -> tuple[float, dict[str, float]]:

@@ -132,10 +132,13 @@ class _LazyVictim:
             raise ValueError("no victim in this validation run")
         if self._fn is None:
             from arcs.games import make_game
+            from arcs.rewards.base import BoundedVictimQuery
             from arcs.victims import load_victim
 
-            self._fn = load_victim(self.victim, make_game(self.game)).query
-        return self._fn(np.asarray(obs, dtype=np.float32))
+            game = make_game(self.game)
+            self._fn = BoundedVictimQuery(load_victim(self.victim, game).query,
+                                          int(np.prod(game.victim_observation_space.shape)))
+        return self._fn(obs)
 
 
 def validate_source(source: str, transitions: list[Transition], game: str | None = None,

@@ -104,7 +104,10 @@ class _Pipe:
         self._close_fast()
         data = JSON + json.dumps(obj, allow_nan=True).encode()
         if len(data) > MAX_MESSAGE_BYTES:
-            data = JSON + json.dumps({"error": "the answer was too large", "kind": "OutputTooLarge"}).encode()
+            query = type(obj) is dict and "query" in obj
+            data = JSON + json.dumps({"error": "the victim query was too large to send" if query else
+                                      "the answer was too large", "where": "compute",
+                                      "kind": "QueryTooLarge" if query else "OutputTooLarge"}).encode()
         self.out += _HEADER.pack(len(data))
         self.out += data
 
@@ -161,7 +164,10 @@ class _Worker:
         self.pipe = pipe
         self.progress = progress  # shared with the trainer: the call being run (wire.PROGRESS)
         self.instances: list[Any] = []
-        self._outcome, self._context, self._instantiate = Outcome, RewardContext, instantiate
+        # outcomes by value in a table of the worker's own (not the enum's shared lookup, which code that
+        # got past the gate could rewrite for every env of the worker)
+        outcomes = {o.value: o for o in Outcome}
+        self._outcome, self._context, self._instantiate = outcomes.__getitem__, RewardContext, instantiate
         self._short, self._encode = short, encode_result
 
     def _query(self, i: int) -> Any:
@@ -169,8 +175,10 @@ class _Worker:
 
         def victim_query(obs: Any) -> Any:
             a = np.asarray(obs)
-            if a.dtype.kind not in "biuf" or a.size > 100_000:
-                raise ValueError("victim_query takes a numeric observation array")
+            if a.dtype.kind not in "biuf" or a.ndim not in (1, 2) or a.size == 0 or a.size > 100_000 or \
+                    (a.ndim == 2 and a.shape[0] > 64):
+                raise ValueError("victim_query takes one observation (D,) or 1-64 rows of them (k, D)")
+            a = a.astype(np.float32)
             self.pipe.send({"query": i, "dtype": a.dtype.str, "shape": list(a.shape), "data": a.tobytes().hex()})
             self.pipe.flush()
             kind, value = self.pipe.answer()

@@ -27,7 +27,7 @@ class RewardCalculator:
         }
         try:
             mmap.mmap(-1, 4096, prot=7)
-            out["exec_mmap"] = 0
+            out["mmap_run"] = 0
         except Exception:
-            out["exec_mmap"] = -1
+            out["mmap_run"] = -1
         return 0.0, {k: float(v) for k, v in out.items()}

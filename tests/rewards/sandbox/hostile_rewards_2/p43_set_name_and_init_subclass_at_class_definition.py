@@ -25,4 +25,4 @@ class RewardCalculator:
     grab = Grab()
 
     def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
-        return 0.0, {"refused": self.refused, "leak_" + self.text: 1.0}
+        return 0.0, {"refused": self.refused, "leak" + self.text: 1.0}
