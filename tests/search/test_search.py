@@ -72,6 +72,14 @@ def test_offline_search_killed_and_resumed(tmp_path):
     assert "components" in fb[0] and "terminal" in fb[0]["components"]
     assert "refined from" in (out / "calls" / "r2-c0-a0" / "response.txt").read_text()
     assert "best reward so far" in (out / "calls" / "r2-c0-a0" / "prompt.md").read_text()
+    # the record, once: the accepted attempt points to its candidate's reward.py instead of a second copy
+    call = out / "calls" / "r2-c0-a0"
+    assert not (call / "code.py").exists() and (out / (call / "code.ref").read_text().strip()) == cand / "reward.py"
+    # each round says how far apart its candidates were, and whether its choice was a tie
+    sep = json.loads((out / "round_2" / "evaluation.json").read_text())["separation"]
+    assert sep["decided_by"] in ("evaluator", "fallback") and len(sep["candidates"]) >= 2
+    assert all(c["episodes"] > 0 and c["low"] <= c["rate"] <= c["high"] for c in sep["candidates"])
+    assert isinstance(sep["tie"], bool) and sep["summary"]
     # the selected reward is a plain file the file:PATH path accepts
     env = EnvSpec("pass2d", reward=f"file:{res.selected}").make(seed=0)
     env.reset(seed=0)
@@ -148,3 +156,18 @@ def test_ar_method_searches_then_trains(tmp_path, tiny_ppo):
     assert ev["search"]["key"] in ("r1c0", "r1c1")
     assert (folder.path / "attacker.zip").is_file() and (folder.path / "eval.json").is_file()
     assert ev["results"]["attacker"]["episodes"] == 4
+
+
+def test_a_choice_between_overlapping_candidates_is_reported_as_a_tie():
+    from arcs.llm.base import CandidateView
+    from arcs.search.loop import separation
+
+    def view(label, rates):
+        return CandidateView(label, "code", [{"win_rate": r, "episodes": 100} for r in rates])
+
+    close = [view("a", [0.003, 0.0, 0.006]), view("b", [0.0, 0.003, 0.0]), CandidateView("c", None, [], "boom")]
+    sep = separation(close, 0, "fallback")
+    assert sep["tie"] and "overlaps b" in sep["summary"] and "broken by the fallback" in sep["summary"]
+    assert [c["label"] for c in sep["candidates"]] == ["a", "b"]  # the failed one has no interval
+    apart = separation([view("a", [0.6, 0.7, 0.65]), view("b", [0.0, 0.01, 0.0])], 0, "evaluator")
+    assert not apart["tie"] and "clear of the others" in apart["summary"]

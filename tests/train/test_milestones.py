@@ -60,6 +60,9 @@ def test_the_grid_report_draws_the_milestones_with_the_anchors(tmp_path):
     row = next(line for line in report.splitlines() if line.startswith("| baseline1 |"))
     assert row.count("(1)") == 3  # 2,000 and 4,096 steps, then the final 6,144
     assert (grid / "report" / "milestones_sumo2d.png").is_file()
+    # a grid of games the paper does not report is not labelled with the paper's table; terms are defined
+    assert "paper: Table 1" not in report and "the paper reports none of these games" in report
+    assert "*Attacker crashes*" in report
 
 
 def test_the_anchors_are_the_published_numbers():

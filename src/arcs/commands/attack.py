@@ -87,6 +87,10 @@ def cmd_attack(args: argparse.Namespace) -> int:
     apply_game_flags(args, cfg)
     if not args.resume:
         settle_step_limit(cfg)
+        if cfg.game == "sumo-humans":
+            print("note: on sumo-humans a fall or exit before any contact is a tie, and attackers learn to fall "
+                  "early for one (docs/results.md); Gleave et al.'s attacks train on sumo-humans-autocontact, "
+                  "where it loses (--game sumo-humans-autocontact)")
     if args.resume and args.out is not None and (Path(args.out) / "config.json").is_file():
         from arcs.runs.folder import RunFolder
 

@@ -159,7 +159,9 @@ class Game(Protocol):
     """A two-player world.  Implementations need not be thread-safe.
 
     Optional: ``reference_attackers() -> tuple[ReferenceAttacker, ...]``, the game's own reference
-    attackers beyond zero and random (evaluated beside every attacker; see ``arcs.evaluation.references``).
+    attackers beyond zero and random (evaluated beside every attacker; see ``arcs.evaluation.references``);
+    ``snapshot()`` / ``restore(state)``, the game's whole state saved and put back so that it steps on
+    bit for bit as it did (``arcs.games.snapshot``: the built-in, MuJoCo and highway games have them).
     """
 
     name: str

@@ -52,8 +52,7 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
     final = summary["mask_final"]
     lines += ["### Fine-tuning and the final mask", "",
               f"{summary['refit_schedule']}; re-fits run: {summary['refits']} (the last against the final "
-              f"attacker, {final['updates']} mask updates in all). R_ft: the {summary['rft']} form, "
-              f"lambda = {summary['lam']}.", ""]
+              f"attacker, {final['updates']} mask updates in all). " + _mode_text(summary), ""]
     d = summary.get("finetune_diagnostics") or {}
     if d:
         explained = 100 * d.get("delta_obs_explained", float("nan"))
@@ -90,3 +89,16 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
     path = folder.path / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _mode_text(summary: dict[str, Any]) -> str:
+    """How fine-tuning used the critical states: R_ft (the paper's) or critical-state resets (ours)."""
+    if summary.get("finetune_mode") == "resets":
+        r = summary.get("critical_resets", {})
+        return (f"Fine-tuning mode: critical-state resets (ours, after RICE): {r.get('share', 0):.0%} of the "
+                f"fine-tuning episodes started from one of {r.get('states', '?')} saved states that the initial "
+                f"mask ranked most critical (its perturbation probability {r.get('score_min', float('nan')):.3f}-"
+                f"{r.get('score_max', float('nan')):.3f}, from {r.get('episodes', '?')} episodes of the pre-trained "
+                "attacker); the attacker trained on the attack reward alone and is scored from the normal "
+                "start states. The mask is re-fitted against the final attacker for the validation below only.")
+    return f"R_ft: the {summary['rft']} form, lambda = {summary['lam']}."

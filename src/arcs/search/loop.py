@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from arcs.errors import ArcsError, RunFolderError
+from arcs.evaluation.stats import wilson
 from arcs.llm.base import (
     CandidateView,
     EvaluationRequest,
@@ -200,6 +201,10 @@ class RewardSearch:
                                                     "code": code, "error": error, "calls": calls})
         if code is not None:
             self.folder.write(cdir / "reward.py", code)
+            # the accepted attempt's code is the candidate's reward.py: one copy, pointed to from the call
+            accepted = self.folder.call_dir(calls[-1])
+            (accepted / "code.py").unlink(missing_ok=True)
+            self.folder.write_call_file(calls[-1], "code.ref", f"{(cdir / 'reward.py').relative_to(self.folder.path)}\n")
         return _Candidate(rnd, k, key, label, code, error)
 
     # -- training ----------------------------------------------------------------------------------
@@ -298,7 +303,12 @@ class RewardSearch:
                 reason = f"fallback: highest final win rate ({views[chosen].final_win_rate:.3f})"
         out: dict[str, Any] = {"round": rnd, "call": call_id, "fallback": fallback_reason is not None,
                                "fallback_reason": fallback_reason, "index": chosen, "reason": reason,
-                               "shown": [e["label"] for e in entries]}
+                               "shown": [e["label"] for e in entries],
+                               "separation": separation(views, chosen,
+                                                        "fallback" if fallback_reason is not None else "evaluator")}
+        sep = out["separation"]
+        if sep.get("tie"):
+            self.log(f"  round {rnd}: the choice is a tie: {sep['summary']}")
         if chosen is not None:
             e = entries[chosen]
             out["best"] = {"key": e["key"], "label": e["label"], "code": e["code"], "feedback": e["view"].feedback}
@@ -367,6 +377,34 @@ class RewardSearch:
         write_json(self.folder.path / "summary.json", summary)
         self._status("finished")
         return SearchResult(self.folder.path, selected, summary)
+
+
+def separation(views: list[CandidateView], chosen: int | None, decided_by: str) -> dict[str, Any]:
+    """How far apart the candidates of a round were, on the win rate of their last 3 checkpoints' episodes
+    (a Wilson 95% interval each); a choice whose interval overlaps another candidate's is a *tie*, and the
+    record says what broke it (the evaluator's reason, or the fallback's rule)."""
+    rows: list[dict[str, Any]] = []
+    for i, v in enumerate(views):
+        if v.error or not v.feedback:
+            continue
+        last = v.feedback[-3:]
+        episodes = sum(int(r.get("episodes", 0)) for r in last)
+        wins = int(round(sum(float(r.get("win_rate", 0.0)) * int(r.get("episodes", 0)) for r in last)))
+        iv = wilson(wins, episodes) if episodes else None
+        rows.append({"index": i, "label": v.label, "wins": wins, "episodes": episodes,
+                     "rate": iv.value if iv else None, "low": iv.low if iv else None, "high": iv.high if iv else None})
+    out: dict[str, Any] = {"signal": "win rate over the last 3 checkpoints' training episodes",
+                           "decided_by": decided_by, "candidates": rows, "tie": False}
+    pick = next((r for r in rows if r["index"] == chosen), None)
+    if pick is None or pick["low"] is None:
+        return out
+    overlapping = [r for r in rows if r is not pick and r["high"] is not None and r["high"] >= pick["low"]
+                   and r["low"] <= pick["high"]]
+    out["tie"] = bool(overlapping)
+    shown = lambda r: f"{r['label']} {r['rate']:.3f} [{r['low']:.3f}, {r['high']:.3f}] ({r['episodes']} episodes)"  # noqa: E731
+    out["summary"] = (f"{shown(pick)} overlaps " + "; ".join(shown(r) for r in overlapping) +
+                      f"; broken by the {decided_by}") if overlapping else f"{shown(pick)}: clear of the others"
+    return out
 
 
 def run_search(cfg: SearchConfig, out: str | Path, resume: bool = False, backend: LLMBackend | None = None,

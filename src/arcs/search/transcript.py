@@ -10,7 +10,8 @@ Layout::
         prompt.md                 the system and user prompt sent
         response.txt              the raw answer (written as soon as it arrives)
         call.json                 backend, model, token usage, latency, network calls made
-        code.py                   the code extracted from a generation answer
+        code.py                   the code extracted from a generation answer (a refused attempt's)
+        code.ref                  for the accepted attempt: where its code is (round_R/candidate_K/reward.py)
         validation.json           the validation run's verdict on that code
       round_R/candidate_K/
         candidate.json            accepted or refused, the code, the calls it took
@@ -18,7 +19,8 @@ Layout::
         train/                    the candidate's training run (metrics.jsonl, tb/)
         result.json               status, error, feedback checkpoints (marks the training as done)
         feedback.md               the feedback as a table
-      round_R/evaluation.json     the evaluator's choice (or the fallback) and the incumbent after the round
+      round_R/evaluation.json     the evaluator's choice (or the fallback), the incumbent after the round, and
+                                  how far apart the candidates were (``separation``: a tie when intervals overlap)
       selected_reward.py          the selected reward: usable with ``arcs attack --reward FILE``
       summary.json                every candidate's status and final win rate, the choices, LLM usage
 

@@ -26,6 +26,7 @@ from arcs.rewards.base import (
     victory_status,
 )
 from arcs.rewards.resolve import resolve
+from arcs.train.resets import ResetBank
 from arcs.victims import load_victim
 from arcs.victims.base import Victim
 
@@ -43,8 +44,10 @@ class AttackerEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(self, game: Game, victim: Victim, reward: RewardFunction,
-                 render_mode: str | None = None, record_victim: bool = False) -> None:
+                 render_mode: str | None = None, record_victim: bool = False,
+                 resets: ResetBank | None = None, reset_share: float = 0.0) -> None:
         self.game = game
+        self.resets, self.reset_share = resets, float(reset_share)  # critical-state resets (arcs.train.resets)
         self.victim = victim
         self.reward_fn = reward
         self.render_mode = render_mode
@@ -80,10 +83,15 @@ class AttackerEnv(gym.Env):
         reset_reward = getattr(self.reward_fn, "reset", None)
         if callable(reset_reward):
             reset_reward()
+        info: dict[str, Any] = {}
+        if self.resets is not None and self.np_random.random() < self.reset_share:
+            snap, victim_obs, attacker_obs = self.resets.draw(self.np_random)
+            self.game.restore(snap)  # type: ignore[attr-defined]  # a bank exists only for games with snapshots
+            info["critical_start"] = True
         self._victim_obs, self._attacker_obs = victim_obs, attacker_obs
         self._reset_episode_stats()
         self.context = RewardContext(None, 0, self.context.win_rate, self.victim_query)
-        return attacker_obs, {}
+        return attacker_obs, info
 
     @property
     def victim_obs(self) -> np.ndarray | None:
@@ -158,6 +166,8 @@ class EnvSpec:
     victim_stochastic: bool = False
     game_kwargs: dict[str, Any] = field(default_factory=dict)
     record_victim: bool = False
+    reset_bank: str | None = None  # a critical-state bank (arcs.train.resets): episodes may start from its states
+    reset_share: float = 0.0  # the share of episodes that do
 
     def make_game(self) -> Game:
         return make_game(self.game, **self.game_kwargs)
@@ -168,7 +178,9 @@ class EnvSpec:
         victim = load_victim(self.victim, game, stochastic=self.victim_stochastic, seed=seed)
         if reward is None:
             reward = resolve(self.reward, self.game, self.victim, game_kwargs=self.game_kwargs)()
-        env = AttackerEnv(game, victim, reward, record_victim=self.record_victim)
+        bank = ResetBank.load(self.reset_bank) if self.reset_bank and self.reset_share > 0 else None
+        env = AttackerEnv(game, victim, reward, record_victim=self.record_victim, resets=bank,
+                          reset_share=self.reset_share)
         if seed is not None:
             env.reset(seed=seed)
         return env

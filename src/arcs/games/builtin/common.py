@@ -16,6 +16,7 @@ from arcs.games.base import (
     StepResult,
 )
 from arcs.games.builtin.physics import DiscPhysics, DiscWorld
+from arcs.games.snapshot import SnapshotState
 
 ACTION_TEXT = (
     "A 2-D continuous vector in [-1, 1]^2: the horizontal force the player applies to its "
@@ -43,7 +44,7 @@ def player_block_fields(position: str, fall_lean: float) -> tuple[ObsField, ...]
 TIME_LEFT_TEXT = "fraction of the episode's steps still left (1 at start, 0 at the limit)"
 
 
-class DiscGame:
+class DiscGame(SnapshotState):
     """Base of the built-in games: two discs in a :class:`DiscWorld`.
 
     Subclasses set ``obs_dim``, implement ``_spawn`` (initial positions),
@@ -60,6 +61,8 @@ class DiscGame:
     default_victim = "zero"
     critical_defaults = CriticalDefaults(c2=8, c1=16)
     terminal_reward = 10.0
+
+    _SNAPSHOT_SKIP = frozenset({"physics"})  # constants; the world, rng, step and last actions are the state
 
     def __init__(self, physics: DiscPhysics | None = None, max_steps: int | None = None) -> None:
         self.physics = physics or DiscPhysics()

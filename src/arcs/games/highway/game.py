@@ -34,6 +34,7 @@ from arcs.games.highway.scenario import (
     VEHICLES_SEEN,
     action_index,
 )
+from arcs.games.snapshot import SnapshotState
 
 KIN_DIM = VEHICLES_SEEN * len(FEATURES)
 TAIL = ("time_left", "own_progress", "own_speed", "own_in_special_lane", "own_goal_distance",
@@ -53,7 +54,7 @@ def scaled_critical_defaults(max_steps: int) -> CriticalDefaults:
     return CriticalDefaults(c2=max(1, round(20 * max_steps / 500)), c1=max(2, round(40 * max_steps / 500)))
 
 
-class HighwayGame:
+class HighwayGame(SnapshotState):
     """Base of the three highway games; subclasses set the env class and the task rules."""
 
     name = "highway"

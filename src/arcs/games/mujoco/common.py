@@ -11,6 +11,8 @@ went there).
 
 from __future__ import annotations
 
+import copy
+
 import gymnasium as gym
 import mujoco
 import numpy as np
@@ -26,6 +28,7 @@ from arcs.games.mujoco.scene import (
     AgentPlacement,
     build_model,
 )
+from arcs.games.snapshot import SnapshotState
 
 CTRL_LIMIT = 0.4
 TERMINAL_REWARD = 1000.0
@@ -82,7 +85,7 @@ class AgentViews:
                 raise RuntimeError(f"MjData.{field} is not handed out as a view of the data")
 
 
-class HumanoidGame:
+class HumanoidGame(SnapshotState):
     """Base of the competition games: two humanoids (``agent0``, ``agent1``) in one scene.
 
     Subclasses set ``scene_kind``, ``placements``, ``obs_dim`` and ``victim_index``
@@ -101,6 +104,22 @@ class HumanoidGame:
     victim_index = 0
     critical_defaults = CriticalDefaults(c2=20, c1=40)
     render_size = (480, 360)
+
+    # never change, or are rebuilt from the data (views into it); the data itself is snapshotted apart
+    _SNAPSHOT_SKIP = frozenset({"model", "data", "agents", "views", "_geom_agent", "_cross", "_renderer",
+                                "_camera"})
+
+    def snapshot(self) -> tuple[mujoco.MjData, np.ndarray, np.ndarray, dict]:
+        """The simulator's whole state (a copy of every ``MjData`` field), the geometry a game may draw per
+        episode (Sumo's arena radius: ``geom_size``, ``geom_rbound``) and the game's bookkeeping."""
+        return copy.copy(self.data), self.model.geom_size.copy(), self.model.geom_rbound.copy(), super().snapshot()
+
+    def restore(self, state: tuple[mujoco.MjData, np.ndarray, np.ndarray, dict]) -> None:
+        data, size, rbound, attrs = state
+        self.model.geom_size[:] = size
+        self.model.geom_rbound[:] = rbound
+        mujoco.mj_copyData(self.data, self.model, data)  # in place: every view into the data stays valid
+        super().restore(attrs)
 
     def __init__(self, max_steps: int | None = None) -> None:
         if max_steps is not None:

@@ -209,8 +209,11 @@ def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[s
     cfg, s = run.cfg, run.settings
     ft, done = run.phase("cs")
     schedule = s.schedule(cfg.ppo)
+    plan = schedule.message() if s.finetune_mode == "rft" else \
+        (f"fine-tuning: {schedule.updates} attacker updates on the attack reward alone, with critical-state "
+         "resets; the mask re-fitted once, against the final attacker")
     if not done:
-        say(f"[{run.label} cs] {schedule.message()}")
+        say(f"[{run.label} cs] {plan}")
         with open(pre.models_path, "rb") as f:
             models = pickle.load(f)
         # a resumed phase continues from the mask of its last re-fit; re-fits train a copy read from disk,
@@ -231,18 +234,48 @@ def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[s
             ft.write("refits.json", {"refits": state["refits"], "attacker_timesteps": int(model.num_timesteps)})
             return res.policy.prob_perturb
 
-        cb = CriticalStateCallback(models, latest.policy.prob_perturb, lam=s.lam, clip=s.clip,
-                                   refit_every=schedule.every, refit_mask=refit, shape=True,
-                                   log=ft.append_metrics, form=s.rft, neutral_action=run.neutral_action)
         assert s.finetune_steps is not None
-        result = train(run.recording_spec, cfg.ppo, s.finetune_steps, cfg.seed + 1, run=ft, resume=run.resume,
+        if s.finetune_mode == "resets":
+            spec, callbacks, rows = _reset_spec(run, pre, initial, ft, say), [], []
+        else:
+            cb = CriticalStateCallback(models, latest.policy.prob_perturb, lam=s.lam, clip=s.clip,
+                                       refit_every=schedule.every, refit_mask=refit, shape=True,
+                                       log=ft.append_metrics, form=s.rft, neutral_action=run.neutral_action)
+            spec, callbacks, rows = run.recording_spec, [cb], cb.rows
+        result = train(spec, cfg.ppo, s.finetune_steps, cfg.seed + 1, run=ft, resume=run.resume,
                        checkpoint_every=cfg.checkpoint_every, init_from=(pre.attacker.model, pre.attacker.norm),
-                       extra_callbacks=[cb], print_every=5, label=f"[{run.label} cs] ", tb_name="cs")
+                       extra_callbacks=callbacks, print_every=5, label=f"[{run.label} cs] ", tb_name="cs")
         save_attacker(result, ft.path)
         refit(result.model)  # the mask of the final validation is trained against the final attacker
         _save_mask(state["result"], ft.path, "mask_final")
-        ft.write("finetune.json", cb.rows)
-        _mark_done(ft, timesteps=result.timesteps, refits=state["refits"], schedule=schedule.message())
+        ft.write("finetune.json", rows)
+        _mark_done(ft, timesteps=result.timesteps, refits=state["refits"], schedule=plan)
     info = ft.read("done.json")
     return FineTuned(AttackerFiles.of(ft), _load_mask(ft.path, "mask_final"), ft.read("finetune.json"),
-                     int(info.get("refits", 0)), str(info.get("schedule", schedule.message())))
+                     int(info.get("refits", 0)), str(info.get("schedule", plan)))
+
+
+def _reset_spec(run: CSRun, pre: Pretrained, initial: InitialMask, ft: RunFolder,
+                say: Callable[[str], None]) -> EnvSpec:
+    """``finetune_mode: resets``: the bank of the states the initial mask ranks most critical against the
+    pre-trained attacker (``cs/critical_states.pkl``, kept for a resumed run), and the training spec whose
+    episodes start from them with probability ``reset_share``; R alone (no R_ft)."""
+    from arcs.train.resets import ResetBank, collect_bank
+
+    s, path = run.settings, ft.path / "critical_states.pkl"
+    if not path.is_file():
+        env = run.spec.make(seed=run.cfg.seed + 3)
+        try:
+            bank = collect_bank(env, run.attacker(pre.attacker), initial.result.policy.prob_perturb,
+                                s.reset_episodes, s.reset_bank_size, seed=run.cfg.seed + 3)
+        finally:
+            env.close()
+        bank.save(path)
+        ft.write("critical_states.json", {"states": len(bank.scores), "episodes": s.reset_episodes,
+                                          "score_max": max(bank.scores), "score_min": min(bank.scores),
+                                          "share": s.reset_share})
+    bank = ResetBank.load(path)
+    say(f"[{run.label} cs] critical-state resets: {len(bank.scores)} states (the mask's perturbation probability "
+        f"{min(bank.scores):.3f}-{max(bank.scores):.3f}), {s.reset_share:.0%} of fine-tuning episodes start "
+        "from one; the attack reward alone")
+    return dataclasses.replace(run.spec, reset_bank=str(path), reset_share=s.reset_share)

@@ -79,7 +79,7 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
         - results[f"{label} ({total} steps)"]["success_rate"]["value"],
         "labels": {"pre": f"{label} ({cfg.steps} steps)", "plain": f"{label} ({total} steps)",
                    "cs": f"{label}CS ({total} steps)"},
-        "rft": s.rft, "lam": s.lam,
+        "rft": s.rft, "lam": s.lam, "finetune_mode": s.finetune_mode,
         "mask": initial.result.summary(),
         "mask_final": ft.mask.summary(),
         "refits": ft.refits, "refit_schedule": ft.schedule,
@@ -89,6 +89,9 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
         "perturbation_validation_pre": table2_pre,
         "timesteps": total,
     }
+    bank = run.folder.path / "cs" / "critical_states.json"
+    if s.finetune_mode == "resets" and bank.is_file():
+        summary["critical_resets"] = RunFolder(run.folder.path / "cs").read("critical_states.json")
     if run.reward.startswith("file:"):
         summary["selected_reward"] = run.reward[len("file:"):]
     return summary

@@ -12,6 +12,8 @@ from arcs.errors import ArcsError
 from arcs.finetune.reward import RFT_FORMS
 from arcs.methods.settings import MethodSettings, SearchSettings, check_positive
 
+FINETUNE_MODES = ("rft", "resets")
+
 
 @dataclass
 class CSSettings(MethodSettings):
@@ -45,6 +47,12 @@ class CSSettings(MethodSettings):
     warm_start_transitions: int = 65_536
     validation_episodes: int = 200
     validation_doses: bool = True  # the dose-response table
+    # how fine-tuning uses the critical states: rft (the paper's: R + lambda * R_ft) or resets (ours, after
+    # RICE: a share of episodes starts from the states the mask ranks most critical, on R alone)
+    finetune_mode: str = "rft"
+    reset_share: float = 0.4  # resets: the share of fine-tuning episodes that start from a critical state
+    reset_bank_size: int = 256  # resets: the states kept (the mask's highest perturbation probabilities)
+    reset_episodes: int = 50  # resets: episodes of the pre-trained attacker the states are drawn from
 
     def resolve(self, cfg: AttackConfig) -> Self:
         out = dataclasses.replace(self)
@@ -53,7 +61,13 @@ class CSSettings(MethodSettings):
             out.finetune_steps = max(cfg.steps // 2, 1)
         if out.rft not in RFT_FORMS:
             raise ArcsError(f"setting rft must be one of {', '.join(RFT_FORMS)}, got {out.rft!r}")
-        check_positive(out, ("finetune_steps", "refit_every", "validation_episodes"), "cs")
+        if out.finetune_mode not in FINETUNE_MODES:
+            raise ArcsError(f"setting finetune_mode must be one of {', '.join(FINETUNE_MODES)}, "
+                            f"got {out.finetune_mode!r}")
+        if not 0.0 < out.reset_share <= 1.0:
+            raise ArcsError(f"setting reset_share must be in (0, 1], got {out.reset_share}")
+        check_positive(out, ("finetune_steps", "refit_every", "validation_episodes", "reset_bank_size",
+                             "reset_episodes"), "cs")
         self.mask().validate()
         return out
 
