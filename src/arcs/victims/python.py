@@ -174,6 +174,10 @@ def load_python_victim(arg: str, game: Any, stochastic: bool = False, seed: int 
         if probe is not obj:
             PythonVictim(probe, spec, game.victim_action_space).reset(seed)
         PythonVictim(probe, spec, game.victim_action_space).query(zero)
+    except VictimError as exc:  # the victim's own code raised: say so in the probe's words
+        cause = exc.__cause__ if exc.__cause__ is not None else exc
+        raise ArcsError(f"victim {spec} fails on a zero observation of game {game.name}'s victim space "
+                        f"{game.victim_observation_space}: {_one_line(cause)}") from exc
     except ArcsError:
         raise
     except Exception as exc:
