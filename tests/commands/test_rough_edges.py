@@ -183,3 +183,27 @@ def test_obs_fields_label_the_state_view():
     # the labelled view is wider (a column of names) and differs where the names are written
     assert frames[1].shape[1] > frames[0].shape[1]
     assert np.any(frames[1][:, :100] != 255)
+
+
+def test_a_curve_of_one_point_is_drawn_with_a_marker(tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.axes import Axes
+
+    from arcs.reports.grid_report import cells, plot_curves
+
+    assert _run(tmp_path) in (0, None)  # 512 steps of 2 x 256: one metrics row per rollout, two rows
+    grid = tmp_path / "grid"
+    (grid / "sumo2d" / "baseline1").mkdir(parents=True)
+    (tmp_path / "run").rename(grid / "sumo2d" / "baseline1" / "seed0")
+    seen = []
+    original = Axes.plot
+
+    def spy(self, *args, **kwargs):
+        seen.append(kwargs.get("marker"))
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Axes, "plot", spy)
+    assert plot_curves(cells(grid), "sumo2d", tmp_path / "c.png")
+    assert seen == ["o"] and (tmp_path / "c.png").is_file()

@@ -101,7 +101,9 @@ def test_baseline2cs_fine_tunes_with_critical_state_resets(tmp_path, capsys):
     assert "critical-state resets: 16 states" in printed
     ev = json.loads((out / "eval.json").read_text())
     assert ev["finetune_mode"] == "resets" and ev["critical_resets"]["states"] == 16
-    assert "critical-state resets (ours, after RICE)" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "critical-state resets (ours, after RICE)" in report
+    assert "The mask policy pi_M chooses" in report and "Lagrange multipliers" in report  # terms defined
     assert (out / "cs" / "critical_states.pkl").is_file()
     with pytest.raises(ArcsError, match="finetune_mode must be one of rft, resets"):
         from arcs.config import AttackConfig
