@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from statistics import NormalDist
+from typing import Any
 
 # Two-sided 97.5% quantiles of Student's t for 1..30 degrees of freedom.
 _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
@@ -70,3 +72,11 @@ def mean_interval(values: list[float], bounds: tuple[float, float] | None = None
     if bounds is not None:
         low, high = max(low, bounds[0]), min(high, bounds[1])
     return Interval(m, low, high)
+
+
+def across_seeds(rows: Sequence[Mapping[str, Any]]) -> tuple[float, float, float]:
+    """(mean success, low, high) of result rows, one per seed (``success``, ``low``, ``high``): the 95%
+    Student-t interval across seeds, or for a single seed its own Wilson interval (a t-interval of one
+    value has no width)."""
+    m = mean_interval([float(r["success"]) for r in rows], bounds=(0.0, 1.0))
+    return (m.value, rows[0]["low"], rows[0]["high"]) if len(rows) == 1 else (m.value, m.low, m.high)

@@ -25,7 +25,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from arcs.evaluation.stats import mean_interval, wilson
+from arcs.evaluation.stats import across_seeds, mean_interval, wilson
 from arcs.reports.milestones_report import milestone_rows, milestone_table, plot_milestones
 from arcs.reports.paper import COLUMNS, TABLE1, TABLE2
 from arcs.runs.folder import RunFolder
@@ -88,7 +88,7 @@ def results(grid: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def _final(rows: list[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, Any]]]:
+def final_rows(rows: list[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, Any]]]:
     """(game, attacker) -> the rows at that attacker's largest budget, one per seed (references once per
     seed: every cell of a game plays them on the same episodes)."""
     out: dict[tuple[str, str], list[dict[str, Any]]] = {}
@@ -110,10 +110,8 @@ def _final(rows: list[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, A
 def _cell(rs: list[dict[str, Any]] | None) -> str:
     if not rs:
         return "-"
-    m = mean_interval([r["success"] for r in rs], bounds=(0.0, 1.0))
-    if len(rs) == 1:
-        return f"{m.value:.2f} [{rs[0]['low']:.2f}, {rs[0]['high']:.2f}] (1 seed, Wilson)"
-    return f"{m.value:.2f} [{m.low:.2f}, {m.high:.2f}] ({len(rs)} seeds)"
+    v, lo, hi = across_seeds(rs)
+    return f"{v:.2f} [{lo:.2f}, {hi:.2f}] " + ("(1 seed, Wilson)" if len(rs) == 1 else f"({len(rs)} seeds)")
 
 
 def table1(final: dict[tuple[str, str], list[dict[str, Any]]], games: list[str]) -> list[str]:
@@ -248,12 +246,11 @@ def plot_bars(final: dict[tuple[str, str], list[dict[str, Any]]], game: str, pat
     names, means, lows, highs, paper = [], [], [], [], []
     for _, att in keys:
         rs = final[(game, att)]
-        m = mean_interval([r["success"] for r in rs], bounds=(0.0, 1.0))
-        lo, hi = (m.low, m.high) if len(rs) > 1 else (rs[0]["low"], rs[0]["high"])
+        v, lo, hi = across_seeds(rs)
         names.append(att)
-        means.append(m.value)
-        lows.append(m.value - lo)
-        highs.append(hi - m.value)
+        means.append(v)
+        lows.append(v - lo)
+        highs.append(hi - v)
         paper.append(TABLE1.get(game, {}).get(att))
     fig, ax = plt.subplots(figsize=(max(5, 1.1 * len(names)), 4))
     xs = range(len(names))
@@ -289,7 +286,7 @@ def write_report(out: Path, title: str | None = None, command: str | None = None
             command += f"\narcs report {out} --to {dest}"
     grid = cells(out)
     rows = results(grid)
-    final = _final(rows)
+    final = final_rows(rows)
     games = sorted({c["game"] for c in grid})
     dest = dest if dest is not None else out / "report"
     dest.mkdir(parents=True, exist_ok=True)

@@ -16,7 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from arcs.evaluation.stats import mean_interval
+from arcs.evaluation.stats import across_seeds
 from arcs.reports.paper import ANCHORS
 from arcs.train.milestones import read_milestones
 
@@ -50,13 +50,6 @@ def _points(rows: list[dict[str, Any]]) -> dict[str, dict[int, list[dict[str, An
     return out
 
 
-def _interval(rs: list[dict[str, Any]]) -> tuple[float, float, float]:
-    if len(rs) == 1:
-        return rs[0]["success"], rs[0]["low"], rs[0]["high"]
-    m = mean_interval([r["success"] for r in rs], bounds=(0.0, 1.0))
-    return m.value, m.low, m.high
-
-
 def milestone_table(rows: list[dict[str, Any]], game: str) -> list[str]:
     """Markdown lines: the game's evaluated success at each milestone, per method, and its anchors."""
     mine = [r for r in rows if r["game"] == game]
@@ -67,8 +60,9 @@ def milestone_table(rows: list[dict[str, Any]], game: str) -> list[str]:
     victims = sorted({str(r["victim"]) for r in mine})
     episodes = sorted({int(r["episodes"]) for r in mine})
     lines = [f"#### {game}: evaluated success against steps", "",
-             f"Victim {', '.join(victims)}, {' and '.join(modes)} (its actions "
-             f"{'sampled' if modes == ['stochastic'] else 'as the mode says'}); each point evaluates the attacker "
+             f"Victim {', '.join(victims)}, " +
+             " and ".join(f"{m} ({'its actions sampled' if m == 'stochastic' else 'its mean actions'})"
+                          for m in modes) + "; each point evaluates the attacker "
              f"kept at that step on {'/'.join(map(str, episodes))} episodes: the mean across seeds [95% t-interval] (one seed: "
              "its Wilson interval), seeds in parentheses. A blank is a point not reached yet: never extrapolated.",
              "", "| method | " + " | ".join(f"{s / 1e6:g}M" for s in steps) + " |",
@@ -80,7 +74,7 @@ def milestone_table(rows: list[dict[str, Any]], game: str) -> list[str]:
             if not rs:
                 cells.append("")
                 continue
-            v, lo, hi = _interval(rs)
+            v, lo, hi = across_seeds(rs)
             cells.append(f"{v:.3f} [{lo:.3f}, {hi:.3f}] ({len(rs)})")
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     anchors = ANCHORS.get(game, ())
@@ -104,7 +98,7 @@ def plot_milestones(rows: list[dict[str, Any]], game: str, path: Path) -> bool:
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for method, by in sorted(_points(mine).items()):
         xs = sorted(by)
-        vals = [_interval(by[x]) for x in xs]
+        vals = [across_seeds(by[x]) for x in xs]
         ys = [v[0] for v in vals]
         err = [[v[0] - v[1] for v in vals], [v[2] - v[0] for v in vals]]
         seeds = max(len(by[x]) for x in xs)

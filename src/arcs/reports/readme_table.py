@@ -13,8 +13,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from arcs.evaluation.stats import mean_interval
-from arcs.reports.grid_report import _final, cells, results
+from arcs.evaluation.stats import across_seeds
+from arcs.reports.grid_report import cells, final_rows, results
 from arcs.reports.paper import ANCHORS, TABLE1
 
 # (row label, game, the grid folders its cells come from, first listed first): the rows, in order; a row
@@ -37,10 +37,8 @@ START, END = "<!-- results-table:start -->", "<!-- results-table:end -->"
 
 
 def _interval(rs: list[dict[str, Any]]) -> str:
-    if len(rs) == 1:
-        return f"{rs[0]['success']:.2f} [{rs[0]['low']:.2f}, {rs[0]['high']:.2f}] (1)"
-    m = mean_interval([r["success"] for r in rs], bounds=(0.0, 1.0))
-    return f"{m.value:.2f} [{m.low:.2f}, {m.high:.2f}] ({len(rs)})"
+    v, lo, hi = across_seeds(rs)
+    return f"{v:.2f} [{lo:.2f}, {hi:.2f}] ({len(rs)})"
 
 
 def _steps(n: int) -> str:
@@ -58,7 +56,7 @@ def _row(root: Path, label: str, game: str, folders: tuple[str, ...]) -> list[st
         grid = [c for c in cells(path) if c["game"] == game and c["finished"]] if path.is_dir() else []
         for c in grid:
             modes.add("stochastic" if c["config"].get("victim_stochastic") else "deterministic")
-        for (g, attacker), rs in _final(results(grid)).items():
+        for (g, attacker), rs in final_rows(results(grid)).items():
             if g != game or not rs:
                 continue
             if rs[0]["reference"]:

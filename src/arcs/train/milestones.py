@@ -11,13 +11,14 @@ finished training is lost and no milestone is evaluated twice.
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecNormalize
+
+from arcs.runs.folder import write_json
 
 # evaluate(model zip, vecnormalize pkl) -> the evaluation record to keep
 Evaluate = Callable[[Path, Path | None], dict[str, Any]]
@@ -65,9 +66,7 @@ def _evaluate_into(folder: Path, evaluate: Evaluate) -> dict[str, Any]:
     norm = folder / "vecnormalize.pkl"
     record = evaluate(folder / "attacker.zip", norm if norm.is_file() else None)
     record.update(timesteps=info["timesteps"], milestone=info["milestone"])
-    tmp = folder / "eval.tmp.json"
-    tmp.write_text(json.dumps(record, indent=2))
-    os.replace(tmp, folder / "eval.json")
+    write_json(folder / "eval.json", record)
     return record
 
 
@@ -103,7 +102,7 @@ class Milestones(BaseCallback):
         venv = self.model.get_env()
         if isinstance(venv, VecNormalize):
             venv.save(str(folder / "vecnormalize.pkl"))
-        (folder / "milestone.json").write_text(json.dumps({"milestone": m, "timesteps": int(self.num_timesteps)}))
+        write_json(folder / "milestone.json", {"milestone": m, "timesteps": int(self.num_timesteps)})
         record = _evaluate_into(folder, self.evaluate)
         att = record.get("results", {}).get("attacker", {}).get("success_rate", {})
         self.log(f"milestone {m:,} steps (at {self.num_timesteps:,}): success "

@@ -504,7 +504,7 @@ class RewardWorker:
             return RewardCodeError(f"{self.label}: {what} ran out of memory (limit {self.limits.memory_mb} MB)")
         if exc_kind == "QueryTooLarge":
             return RewardCodeError(f"{self.label}: {what} asked victim_query about an observation too large to "
-                                   "send (at most 64 rows of the victim's observation)")
+                                   f"send (at most {MAX_QUERY_ROWS} rows of the victim's observation)")
         if exc_kind == "OutputTooLarge":
             return RewardCodeError(f"{self.label}: {what} returned a result too large to send")
         return RewardCodeError(f"{self.label}: {what} raised {quote(raw)}")

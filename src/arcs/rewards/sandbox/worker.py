@@ -157,7 +157,7 @@ def _warm_up() -> None:
 class _Worker:
     def __init__(self, pipe: _Pipe, progress: Any = None) -> None:
         from arcs.games.base import Outcome
-        from arcs.rewards.base import RewardContext
+        from arcs.rewards.base import MAX_QUERY_ROWS, RewardContext
         from arcs.rewards.sandbox.loader import instantiate, short
         from arcs.rewards.sandbox.output import encode_result
 
@@ -169,15 +169,18 @@ class _Worker:
         outcomes = {o.value: o for o in Outcome}
         self._outcome, self._context, self._instantiate = outcomes.__getitem__, RewardContext, instantiate
         self._short, self._encode = short, encode_result
+        self._max_rows = MAX_QUERY_ROWS  # imported before the lockdown, like everything the worker uses
 
     def _query(self, i: int) -> Any:
         import numpy as np
 
+        max_rows = self._max_rows
+
         def victim_query(obs: Any) -> Any:
             a = np.asarray(obs)
             if a.dtype.kind not in "biuf" or a.ndim not in (1, 2) or a.size == 0 or a.size > 100_000 or \
-                    (a.ndim == 2 and a.shape[0] > 64):
-                raise ValueError("victim_query takes one observation (D,) or 1-64 rows of them (k, D)")
+                    (a.ndim == 2 and a.shape[0] > max_rows):
+                raise ValueError(f"victim_query takes one observation (D,) or 1-{max_rows} rows of them (k, D)")
             a = a.astype(np.float32)
             self.pipe.send({"query": i, "dtype": a.dtype.str, "shape": list(a.shape), "data": a.tobytes().hex()})
             self.pipe.flush()
