@@ -137,7 +137,7 @@ def _cs_tiny_config(tmp_path):
     path = tmp_path / "cs.yaml"
     path.write_text("extra:\n  finetune_steps: 256\n  mask_updates: 1\n  mask_min_updates: 1\n"
                     "  mask_refit_updates: 1\n  mask_n_steps: 64\n  warm_start_epochs: 1\n"
-                    "  validation_episodes: 2\n  validation_doses: false\n")
+                    "  validation_episodes: 2\n  validation_doses: false\n  gate_margin: null\n")
     return path
 
 

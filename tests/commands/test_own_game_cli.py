@@ -340,7 +340,8 @@ def test_set_names_close_matches_and_refuses_other_methods_settings(tmp_path, ca
 # ------------------------------------------------------------------ run folders of every method
 CS = ["--set", "mask_updates=2", "--set", "mask_min_updates=1", "--set", "mask_refit_updates=1",
       "--set", "mask_n_steps=64", "--set", "warm_start_epochs=1", "--set", "warm_start_transitions=256",
-      "--set", "validation_episodes=2", "--set", "validation_doses=false", "--set", "finetune_steps=256"]
+      "--set", "validation_episodes=2", "--set", "validation_doses=false", "--set", "finetune_steps=256",
+      "--set", "gate_margin=null"]
 SEARCH = ["--set", "rounds=1", "--set", "candidates=1", "--set", "search_steps=256", "--set", "workers=1"]
 BUILTIN = ["--game", "sumo2d", "--steps", "512", "--seed", "0", "--eval-episodes", "2", "--n-envs", "2",
            "--n-steps", "128", "--batch-size", "64", "--vec-env", "dummy"]

@@ -56,7 +56,7 @@ def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path, tiny_ppo):
     cfg = AttackConfig(game="pass2d", method="baseline2cs", steps=512, seed=0, eval_episodes=8, ppo=ppo,
                        extra={"finetune_steps": 768, "mask_updates": 2, "mask_min_updates": 1,
                               "mask_refit_updates": 1, "mask_n_steps": 64, "warm_start_epochs": 3,
-                              "validation_episodes": 6})
+                              "validation_episodes": 6, "gate_margin": None})
     folder, summary = run_attack(cfg, tmp_path / "run")
     for phase in ("pre", "mask", "plain", "cs"):
         assert (folder.path / phase / "done.json").is_file(), phase
@@ -119,6 +119,10 @@ def test_rft_on_hand_computed_inputs():
     c = fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid,
                         "counterfactual")
     assert c.r_ft[0, 0] == pytest.approx(0.5) and c.r_ft[1, 0] == 0.0
+    # taken: each effect over its running mean (2 and 1 here): (-1 / 2 + 2 / 1) * 0.5
+    k = fine_tune_terms(pred_next, pred_next0, next_obs, pred_act, pred_act0, next_act, mask, valid,
+                        "taken", scale_obs=2.0, scale_act=1.0)
+    assert k.r_ft[0, 0] == pytest.approx(0.75) and k.r_ft[1, 0] == 0.0
     # potential: gamma * Phi(O_o^{t+1}) * (1 - done) - Phi(O_o^t), paid on every step
     now = np.array([[0.2], [0.5]])  # P(pi_M = 0 | O_o^t): step 1's is step 0's next
     done = np.array([[False], [True]])

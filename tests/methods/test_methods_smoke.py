@@ -30,6 +30,7 @@ extra:
   warm_start_epochs: 2
   refit_every: 1
   validation_episodes: 2
+  gate_margin: null  # every phase runs, whatever the tiny mask's validation
 """
 
 

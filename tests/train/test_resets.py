@@ -86,6 +86,7 @@ extra:
   warm_start_epochs: 1
   validation_episodes: 4
   validation_doses: false
+  gate_margin: null  # the tiny attacker's mask finds no fragile states: fine-tune with it anyway
 """
 
 

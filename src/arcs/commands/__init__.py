@@ -24,6 +24,7 @@ from arcs.commands import (  # noqa: E402
     evaluate,
     experiment,
     grid,
+    harden,
     record,
     search,
     show,
@@ -32,7 +33,7 @@ from arcs.commands import (  # noqa: E402
 from arcs.errors import ArcsError  # noqa: E402
 
 # in the order `arcs --help` lists their subcommands
-MODULES = (attack, evaluate, critical, record, grid, catalog, experiment, show, zoo, search)
+MODULES = (attack, evaluate, critical, harden, record, grid, catalog, experiment, show, zoo, search)
 HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
     name: fn for m in MODULES for name, fn in m.HANDLERS.items()}
 
@@ -88,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         except KeyboardInterrupt:
             out = getattr(args, "out", None)
-            resumable = {"attack": "arcs attack --resume --out", "search": "arcs search --resume --out"}
+            resumable = {"attack": "arcs attack --resume --out", "search": "arcs search --resume --out",
+                         "harden": "arcs harden --resume --out"}
             hint = f" (resume with: {resumable[args.command]} {out})" if out and args.command in resumable else ""
             print(f"arcs: {'terminated' if term.received else 'interrupted'}{hint}", file=sys.stderr)
             return 143 if term.received else 130

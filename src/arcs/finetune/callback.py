@@ -3,8 +3,9 @@
 Each rollout, in order:
 1. R_ft is computed for every step with the models as they were before this
    rollout (so the deviations are out of sample), with a^t = pi_A(O_a^t) the
-   current attacker's deterministic action: the paper's form, or the
-   counterfactual or potential option, see :mod:`arcs.finetune.reward`.  dO, dA, dO with a
+   current attacker's deterministic action (the taken form: the action PPO
+   sampled, as P~ is fitted on): the paper's form, or the counterfactual,
+   potential or taken option, see :mod:`arcs.finetune.reward`.  dO, dA, dO with a
    neutral attacker action and the action's modelled effect are logged
    (TensorBoard ``finetune/*`` and the phase's ``metrics.jsonl``).
 2. R_ft is standardised with a running mean and standard deviation of R_ft
@@ -87,6 +88,8 @@ class CriticalStateCallback(BaseCallback):
         self.kept: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []  # for the warm start
         self.scale = RunningScale()
         self.reward_scale = RunningScale()  # per-step rewards R as PPO sees them
+        self.effect_obs = RunningScale()  # the taken form's running scales of the action's modelled effects
+        self.effect_act = RunningScale()
         self.updates = 0
         self.refits = 0
         self._kept_n = 0
@@ -115,7 +118,8 @@ class CriticalStateCallback(BaseCallback):
         flat = lambda x: x.reshape(steps * n_envs, *x.shape[2:])  # noqa: E731
         row: dict[str, float] = {"timesteps": int(self.num_timesteps)}
         if self.shape and self.models.delta_scale is not None and self.prob_perturb is not None:
-            r_ft, parts = self._fine_tune_reward(vo, va, vn, done, buf.observations[:steps])
+            r_ft, parts = self._fine_tune_reward(vo, va, vn, done, buf.observations[:steps],
+                                                 buf.actions[:steps])
             self.scale.update(r_ft[parts["paid"]])
             self.reward_scale.update(buf.rewards[:steps])
             centre = self.scale.mean if self.form in CENTRED_FORMS else 0.0
@@ -152,13 +156,15 @@ class CriticalStateCallback(BaseCallback):
         self.refits += 1
 
     def _fine_tune_reward(self, vo: np.ndarray, va: np.ndarray, vn: np.ndarray, done: np.ndarray,
-                          attacker_obs: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+                          attacker_obs: np.ndarray, taken: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
         steps, n_envs = done.shape
-        policy = self.model.policy
-        with torch.no_grad():
-            obs_t = torch.as_tensor(attacker_obs.reshape(steps * n_envs, -1), dtype=torch.float32)
-            mean_action = policy._predict(obs_t, deterministic=True).cpu().numpy()
         flat = lambda x: x.reshape(steps * n_envs, *x.shape[2:])  # noqa: E731
+        if self.form == "taken":  # the actions PPO sampled, as P~ is fitted on them
+            mean_action = flat(taken)
+        else:
+            with torch.no_grad():
+                obs_t = torch.as_tensor(attacker_obs.reshape(steps * n_envs, -1), dtype=torch.float32)
+                mean_action = self.model.policy._predict(obs_t, deterministic=True).cpu().numpy()
         neutral = np.broadcast_to(self._neutral(mean_action), mean_action.shape)
         pred_next = self.models.predict_next_obs(flat(vo), flat(va), mean_action)
         pred_next0 = self.models.predict_next_obs(flat(vo), flat(va), neutral)
@@ -175,9 +181,13 @@ class CriticalStateCallback(BaseCallback):
         mask_prob_now = np.asarray(self.prob_perturb(flat(vo))).reshape(steps, n_envs) \
             if self.form == "potential" else None
         shape = (steps, n_envs, -1)
+        if self.form == "taken":  # the running means include this rollout's own effects
+            self.effect_obs.update(np.linalg.norm(pred_next - pred_next0, axis=-1).reshape(steps, n_envs)[valid])
+            self.effect_act.update(np.linalg.norm(pred_act - pred_act0, axis=-1).reshape(steps, n_envs)[valid])
         terms = fine_tune_terms(pred_next.reshape(shape), pred_next0.reshape(shape), vn, pred_act.reshape(shape),
                                 pred_act0.reshape(shape), target.reshape(shape), mask_prob, valid, self.form,
-                                mask_prob_now=mask_prob_now, done=done, gamma=float(cast("OnPolicyAlgorithm", self.model).gamma))
+                                mask_prob_now=mask_prob_now, done=done, gamma=float(cast("OnPolicyAlgorithm", self.model).gamma),
+                                scale_obs=self.effect_obs.mean, scale_act=self.effect_act.mean)
         return terms.r_ft, {"paid": terms.paid, "diagnostics": diagnostics(terms),
                             "mask_prob": float(mask_prob.mean())}
 

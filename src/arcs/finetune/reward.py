@@ -35,6 +35,19 @@ an episode it cannot change which attacker policy is optimal on R, only how
 fast PPO finds it.  It is not centred (a per-step constant would change the
 incentive to end episodes), only scaled.
 
+``rft="taken"`` (an option, ours): the counterfactual form at the action the
+attacker actually took, a^t sampled by PPO, rather than the policy's mean.  Paid
+at the mean action, R_ft depends on the state alone, and PPO's gradient cannot
+tell which of its actions earned it; paid at the taken action, it rewards the
+actions that move the victim's predicted action most for the least change to
+what it sees.  Each term is divided by its own running mean over the run's steps
+so far (``scale_obs``, ``scale_act``), so that P~'s larger observation
+deviations do not swamp the action term, and the sum is not centred: the two
+unit-mean terms nearly cancel on average, and the mask's factor, the critical
+weight, is what is left to pay:
+
+    R_ft = (dA_cf(a^t) / mean dA_cf - dO_cf(a^t) / mean dO_cf) * (1 - pi_M(O_o^{t+1}))
+
 ``(1 - pi_M)`` is taken as its expectation under the stochastic mask,
 P(pi_M = 0 | O_o^{t+1}).  In the paper's and the counterfactual forms steps
 without a next victim action get 0.
@@ -46,7 +59,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-RFT_FORMS = ("paper", "counterfactual", "potential")
+RFT_FORMS = ("paper", "counterfactual", "potential", "taken")
 CENTRED_FORMS = ("paper", "counterfactual")  # R_ft is standardised around its running mean
 
 
@@ -72,7 +85,7 @@ def fine_tune_terms(pred_next: np.ndarray, pred_next_neutral: np.ndarray, next_o
                     pred_act: np.ndarray, pred_act_neutral: np.ndarray, next_act: np.ndarray,
                     mask_prob: np.ndarray, valid: np.ndarray, form: str = "paper",
                     mask_prob_now: np.ndarray | None = None, done: np.ndarray | None = None,
-                    gamma: float = 0.99) -> FineTuneTerms:
+                    gamma: float = 0.99, scale_obs: float = 1.0, scale_act: float = 1.0) -> FineTuneTerms:
     """R_ft for every step from the models' predictions (trailing axis: features).
 
     ``pred_next`` / ``pred_act``: P~ and pi~_O(P~) with the policy's action;
@@ -81,6 +94,8 @@ def fine_tune_terms(pred_next: np.ndarray, pred_next_neutral: np.ndarray, next_o
     P(pi_M = 0 | O_o^{t+1}); ``valid``: steps that have an A_o^{t+1}.  The
     potential form also needs ``mask_prob_now`` (P(pi_M = 0 | O_o^t)), ``done``
     (episode ends at step t) and the attacker's ``gamma``; every step is valid for it.
+    The taken form divides the action's effect on P~ and on pi~_O by ``scale_obs``
+    and ``scale_act`` (the caller's running means of those effects).
     """
     if form not in RFT_FORMS:
         raise ValueError(f"unknown R_ft form {form!r}; forms: {', '.join(RFT_FORMS)}")
@@ -95,6 +110,8 @@ def fine_tune_terms(pred_next: np.ndarray, pred_next_neutral: np.ndarray, next_o
                              np.ones(r.shape, dtype=bool))
     if form == "paper":
         r = (-d_obs + d_act) * mask_prob
+    elif form == "taken":
+        r = (-eff_obs / max(scale_obs, 1e-12) + eff_act / max(scale_act, 1e-12)) * mask_prob
     else:
         r = (-eff_obs + eff_act) * mask_prob
     return FineTuneTerms(r * valid, d_obs, d_act, d_obs0, eff_obs, eff_act, valid.astype(bool), valid.astype(bool))

@@ -12,7 +12,7 @@ from typing import Any
 
 from arcs.config import AttackConfig
 from arcs.methods.registry import register_method
-from arcs.methods.reward_selection import select_reward
+from arcs.methods.reward_selection import select_reward, selected_attacker
 from arcs.methods.settings import SearchSettings
 from arcs.methods.training import evaluate_with_references, train_and_save
 from arcs.rewards.resolve import reward_file
@@ -31,14 +31,19 @@ def run_ar(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: SearchS
     selected = reward_file(cfg.reward) if cfg.reward else None
     if selected is None:
         selected = select_reward(cfg, folder, resume, settings)
-    result = train_on_reward(cfg, folder, resume, selected)
+    init_from, continued = selected_attacker(folder, settings) if not cfg.reward else (None, {})
+    result = train_on_reward(cfg, folder, resume, selected, init_from=init_from)
     ev = evaluate_with_references(cfg, folder.path / "attacker.zip", folder.path / "vecnormalize.pkl")
     ev["timesteps"] = result.timesteps
     ev["resumed_from"] = result.resumed_from
     ev["reward_file"] = str(selected)
     summary = folder.path / "search" / "summary.json"
     if summary.is_file():
-        ev["search"] = folder.read("search/summary.json")["selected"]
+        search = folder.read("search/summary.json")
+        ev["search"] = search["selected"]
+        ev["search_steps_trained"] = search.get("steps_trained")
+    if continued:
+        ev["continued_from"] = {**continued, "attacker_steps": continued["candidate_steps"] + result.timesteps}
     folder.write("eval.json", ev)
     return ev
 

@@ -17,13 +17,14 @@ from typing import Any
 from arcs.config import AttackConfig
 from arcs.methods.cs import ARCSSettings, run_cs_pipeline
 from arcs.methods.registry import register_method
-from arcs.methods.reward_selection import select_reward
+from arcs.methods.reward_selection import select_reward, selected_attacker
 from arcs.runs.folder import RunFolder
 
 
 def run_arcs(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: ARCSSettings) -> dict[str, Any]:
     reward = cfg.reward or f"file:{select_reward(cfg, folder, resume, settings)}"
-    return run_cs_pipeline(cfg, folder, resume, reward, "AR", settings)
+    init_from, continued = selected_attacker(folder, settings) if not cfg.reward else (None, {})
+    return run_cs_pipeline(cfg, folder, resume, reward, "AR", settings, init_from=init_from, continued=continued)
 
 
 register_method("arcs", "ARCS: LLM reward search, then pre-training and critical-state fine-tuning",

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from arcs.config import AttackConfig
 from arcs.errors import ArcsError
@@ -42,3 +43,18 @@ def select_reward(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: 
     scfg.validate()
     again = resume and (out / "search.json").is_file()
     return run_search(scfg, out, resume=again).selected
+
+
+def selected_attacker(folder: RunFolder, settings: SearchSettings) -> tuple[tuple[Path, Path] | None, dict[str, Any]]:
+    """With ``continue_candidate``: the selected candidate's attacker (model zip, normaliser) to start the
+    final training from, and what ``eval.json`` records of it; otherwise (None, {})."""
+    summary = folder.path / "search" / "summary.json"
+    if not settings.continue_candidate or not summary.is_file():
+        return None, {}
+    sel = folder.read("search/summary.json")["selected"]
+    if "attacker" not in sel:
+        raise ArcsError(f"continue_candidate: the selected candidate ({sel['label']}) left no attacker in "
+                        f"{folder.path / 'search'}; the search ran before candidates kept theirs, so run it "
+                        "again in a new run folder or set continue_candidate: false")
+    info = {"candidate": sel["label"], "candidate_steps": int(sel["attacker_steps"])}
+    return (Path(sel["attacker"]), Path(sel["vecnormalize"])), info

@@ -66,6 +66,9 @@ class SearchSettings(MethodSettings):
     executor: str = "local"  # local | ray
     ray_address: str | None = None
     llm_settings: dict[str, Any] = field(default_factory=dict)  # fields of arcs.llm.registry.LLMSettings
+    # the final training (AR's, arcs' pre-training) continues the selected candidate's attacker, already
+    # trained search_steps on that reward, instead of a fresh one; every step is counted in eval.json
+    continue_candidate: bool = False
 
     def resolve(self, cfg: AttackConfig) -> Self:
         out = dataclasses.replace(self)

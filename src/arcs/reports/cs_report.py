@@ -49,6 +49,10 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
               *validation_lines(summary["perturbation_validation_pre"], f"the pre-trained attacker "
                                 f"({summary['labels']['pre']})", None, mask_objective(summary["mask"])),
               ""]
+    g = summary.get("gate")
+    if g:  # run folders of earlier versions had no gate
+        lines += [f"**The gate before fine-tuning** (critical >= none + gate_margin, failure rates against the "
+                  f"pre-trained attacker): {g['message']}.", ""]
     final = summary["mask_final"]
     lines += ["### Fine-tuning and the final mask", "",
               f"{summary['refit_schedule']}; re-fits run: {summary['refits']} (the last against the final "
@@ -93,6 +97,9 @@ def write_report(folder: RunFolder, summary: dict[str, Any], label: str) -> Path
 
 def _mode_text(summary: dict[str, Any]) -> str:
     """How fine-tuning used the critical states: R_ft (the paper's) or critical-state resets (ours)."""
+    if not summary.get("gate", {}).get("open", True):
+        return ("The gate was closed, so fine-tuning did not use the mask: the CS attacker is the plain "
+                "continuation's (the same steps), and the final mask is the initial one.")
     if summary.get("finetune_mode") == "resets":
         r = summary.get("critical_resets", {})
         return (f"Fine-tuning mode: critical-state resets (ours, after RICE): {r.get('share', 0):.0%} of the "

@@ -13,6 +13,7 @@ rate decides, recorded as a fallback).  The final incumbent is saved as
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -346,7 +347,9 @@ class RewardSearch:
                                                           c.result["status"] if c.result else "untrained"),
                                                "error": c.view().error,
                                                "final_win_rate": final_win_rate(c.result["feedback"])
-                                               if c.result else None} for c in cands]})
+                                               if c.result else None,
+                                               "timesteps": int(c.result.get("timesteps", 0)) if c.result else 0}
+                                              for c in cands]})
                 if incumbent:
                     why = ev.get("reason") or ""
                     if ev["fallback"] and ev.get("fallback_reason"):
@@ -370,13 +373,29 @@ class RewardSearch:
                   f"{final_win_rate(incumbent['feedback'])} after {cfg.steps} steps.\n"
                   f"# Train on it: arcs attack --game {cfg.game} --reward {selected.name}\n")
         selected.write_text(header + incumbent["code"])
+        trained = sum(int(c.get("timesteps", 0)) for r in rounds for c in r["candidates"])
         summary = {"game": cfg.game, "victim": cfg.victim, "llm": cfg.llm, "rounds": rounds,
                    "selected": {"label": incumbent["label"], "key": incumbent["key"], "path": str(selected),
-                                "final_win_rate": final_win_rate(incumbent["feedback"])},
+                                "final_win_rate": final_win_rate(incumbent["feedback"]),
+                                **candidate_attacker(self.folder.path, incumbent["key"], cfg.steps)},
+                   "candidate_steps": cfg.steps, "steps_trained": trained,
                    "usage": self.folder.usage(), "calls_made_this_session": self.calls_made}
         write_json(self.folder.path / "summary.json", summary)
         self._status("finished")
         return SearchResult(self.folder.path, selected, summary)
+
+
+def candidate_attacker(search_dir: Path, key: str, steps: int) -> dict[str, Any]:
+    """Where the candidate ``key`` (``rRcK``) left its trained attacker, if it did: ``attacker`` (the zip),
+    ``vecnormalize`` and ``attacker_steps`` (the candidate's budget), for ``continue_candidate``."""
+    m = re.fullmatch(r"r(\d+)c(\d+)", key)
+    if m is None:
+        return {}
+    train = search_dir / f"round_{m.group(1)}" / f"candidate_{m.group(2)}" / "train"
+    if not (train / "attacker.zip").is_file() or not (train / "vecnormalize.pkl").is_file():
+        return {}
+    return {"attacker": str(train / "attacker.zip"), "vecnormalize": str(train / "vecnormalize.pkl"),
+            "attacker_steps": steps}
 
 
 def separation(views: list[CandidateView], chosen: int | None, decided_by: str) -> dict[str, Any]:

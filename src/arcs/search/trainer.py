@@ -1,5 +1,8 @@
 """Train one candidate reward: a fresh attacker for a fixed budget, in its own process.
 
+The candidate's final attacker is kept (``train/attacker.zip``, ``train/vecnormalize.pkl``): with
+``continue_candidate`` the final training starts from the selected candidate's.
+
 :func:`run_candidate` is what executors run.  It limits the process's memory,
 trains through :func:`arcs.train.ppo.train` with the candidate's code behind
 the sandbox worker, under its wall-clock budget, and writes ``result.json`` (status, error, feedback, metric rows)
@@ -85,7 +88,7 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
     from arcs.runs.budget import time_limit
     from arcs.runs.folder import RunFolder
     from arcs.search.feedback import checkpoints
-    from arcs.train.ppo import train
+    from arcs.train.ppo import save_attacker, train
 
     t0 = time.time()
     torch.set_num_threads(1)
@@ -105,6 +108,7 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
                                                call_timeout_s=job.call_timeout_s, validated=True),
                         tb_name="candidate")
         timesteps = res.timesteps
+        save_attacker(res, train_dir)  # the final training can continue the selected candidate's attacker
         run.set_status("finished")
     except MemoryError:
         status, error = "failed", f"{job.label}: ran out of memory during training (limit {job.memory_mb} MB)"

@@ -1,6 +1,7 @@
 """Victims: fixed policies behind one interface, loaded by scheme.
 
-``builtin:NAME`` (shipped with arcs), ``sb3:PATH[?norm=STATS.pkl]`` (a
+``builtin:NAME`` (shipped with arcs), ``npz:PATH`` (a file in that format),
+``sb3:PATH[?norm=STATS.pkl]`` (a
 stable-baselines3 or sb3-contrib model), ``random``, ``zero``; game families add
 their own schemes (``zoo:``, ``rule:``) with :func:`register_scheme`.  Policies
 from the wider RL ecosystem: ``py:MODULE:ATTR`` (any Python callable),
@@ -55,6 +56,17 @@ def _builtin(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim
     return BUILTIN_KINDS[kind](arg, game, stochastic, seed)
 
 
+def _npz(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
+    """``npz:PATH``: a numpy MLP victim file anywhere (what ``arcs harden`` writes; builtin:'s format)."""
+    from pathlib import Path
+
+    policy = MLPPolicy.load(Path(arg).expanduser())
+    actions = gym.spaces.Box(np.broadcast_to(policy.low, (policy.action_dim,)).astype(np.float32),
+                             np.broadcast_to(policy.high, (policy.action_dim,)).astype(np.float32))
+    check_obs_dim(policy.obs_dim, game, f"npz:{arg}", actions)
+    return MLPVictim(policy, f"npz:{arg}", stochastic, seed)
+
+
 def _sb3(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
     from arcs.victims.sb3 import load_sb3_victim
 
@@ -64,6 +76,8 @@ def _sb3(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
 register_scheme("builtin", "victims trained and shipped by arcs: builtin:NAME", _builtin)
 register_scheme("sb3", "a stable-baselines3 / sb3-contrib model: sb3:MODEL.zip[?norm=VECNORMALIZE.pkl][&algo=NAME]",
                 _sb3)
+register_scheme("npz", "a numpy MLP victim file (the built-in victims' format, what arcs harden writes): npz:PATH.npz",
+                _npz)
 register_scheme("random", "uniformly random actions", lambda a, g, s, seed: RandomVictim(g.victim_action_space, seed))
 register_scheme("zero", "the zero action every step",
                 lambda a, g, s, seed: ZeroVictim(g.victim_action_space))
@@ -106,7 +120,7 @@ def load_victim(spec: str | None, game: Game, stochastic: bool = False, seed: in
     spec = spec or game.default_victim
     scheme, _, arg = spec.partition(":")
     loader = SCHEMES.get(scheme)
-    if scheme in ("builtin", "sb3") and not arg:
+    if scheme in ("builtin", "sb3", "npz") and not arg:
         raise ArcsError(f"victim {spec!r} needs an argument, e.g. {scheme}:NAME")
     return loader(arg, game, stochastic, seed)
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from arcs.games import Game, Outcome, make_game
-from arcs.games.mujoco.scene import AgentPlacement, build_model
+from arcs.games.mujoco.scene import GHOST_SUFFIX, AgentPlacement, build_model
 
 GAMES = {"sumo-humans": 395, "sumo-humans-autocontact": 395, "you-shall-not-pass": 380,
          "kick-and-defend": 384}
@@ -38,9 +38,36 @@ def test_scene_physics_and_legacy_masses():
         assert np.degrees(m.jnt_range[hip]) == pytest.approx([-120, 20])
     assert sorted(set(m.actuator_gear[:, 0])) == [25, 100, 200, 300]
     assert np.allclose(m.actuator_ctrlrange, [-0.4, 0.4])
-    # the ghost inertia cylinders never collide
-    ghosts = [g for g in range(m.ngeom) if m.geom(g).name.endswith("_inertia")]
-    assert ghosts and all(m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0 for g in ghosts)
+    # the legacy-inertia cylinders only computed the masses: the stepped model has none of them
+    assert not [g for g in range(m.ngeom) if m.geom(g).name.endswith(GHOST_SUFFIX)]
+    ghosts = build_model("field", (AgentPlacement((-1, 0, 1.4), False), AgentPlacement((1, 0, 1.4), True)),
+                         keep_inertia_geoms=True)
+    inert = [g for g in range(ghosts.ngeom) if ghosts.geom(g).name.endswith(GHOST_SUFFIX)]
+    assert len(inert) == ghosts.ngeom - m.ngeom == 24
+    assert all(ghosts.geom_contype[g] == 0 and ghosts.geom_conaffinity[g] == 0 for g in inert)
+
+
+@pytest.mark.parametrize("kind", ["arena", "field", "football"])
+def test_frozen_inertia_steps_like_the_inertia_geoms(kind):
+    """Dropping the legacy-inertia cylinders after compiling keeps the physics bit for bit."""
+    place = (AgentPlacement((-1, 0, 1.4), False), AgentPlacement((1, 0, 1.4), True))
+    models = [build_model(kind, place, keep_inertia_geoms=keep) for keep in (True, False)]
+    for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "body_subtreemass"):
+        assert np.array_equal(getattr(models[0], field), getattr(models[1], field)), field
+    trajectories = []
+    for m in models:
+        d = mujoco.MjData(m)
+        rng = np.random.default_rng(7)
+        d.qpos[:] = m.qpos0 + rng.uniform(-0.1, 0.1, size=m.nq)
+        mujoco.mj_forward(m, d)
+        states = []
+        for _ in range(150):  # limbs flail at full control: falls, self-contacts, contacts between the players
+            d.ctrl[:] = rng.uniform(-0.4, 0.4, size=m.nu)
+            mujoco.mj_step(m, d, 5)
+            mujoco.mj_rnePostConstraint(m, d)
+            states.append(np.concatenate([d.qpos, d.qvel, d.cfrc_ext.ravel(), d.qfrc_actuator]))
+        trajectories.append(np.array(states))
+    assert np.array_equal(trajectories[0], trajectories[1])
 
 
 @pytest.mark.parametrize("name", list(GAMES))

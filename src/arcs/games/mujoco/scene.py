@@ -14,7 +14,11 @@ inertia as those of a cylinder of length ``L + r``; the zoo victims were trained
 (and their observation normalisers recorded) under that rule.  We emulate it
 by giving every capsule of an agent zero mass and adding, at the same pose, an
 invisible, non-colliding cylinder of radius ``r`` and half-length ``hl + r/2``
-(density 1000) that carries the mass instead.
+(density 1000) that carries the mass instead.  The compiled scene keeps only what
+those cylinders computed: :func:`build_model` compiles once with them, writes each
+body's mass, inertia and inertial frame as explicit values, and compiles again
+without them, so the stepped model has 24 fewer geoms to place and sort at every
+stage of every RK4 substep (bit for bit the same physics; about 3% of ``mj_step``).
 """
 
 from __future__ import annotations
@@ -80,7 +84,7 @@ def _emulate_legacy_capsules(spec: mujoco.MjSpec) -> None:
         ext = 0.5 * r * unit  # lengthen by r/2 at each end: half-length hl + r/2
         body = _parent_body(spec, geom)
         ghost = body.add_geom()
-        ghost.name = f"{geom.name}_inertia"
+        ghost.name = f"{geom.name}{GHOST_SUFFIX}"
         ghost.type = mujoco.mjtGeom.mjGEOM_CYLINDER
         ghost.size = [r, half + 0.5 * r, 0.0]
         ghost.fromto = np.concatenate([a - ext, b + ext])
@@ -90,6 +94,29 @@ def _emulate_legacy_capsules(spec: mujoco.MjSpec) -> None:
         ghost.group = 4
         ghost.rgba = [0.0, 0.0, 0.0, 0.0]
         geom.mass = 0.0
+
+
+GHOST_SUFFIX = "_inertia"
+
+
+def _freeze_inertia(spec: mujoco.MjSpec, children: list[mujoco.MjSpec], compiled: mujoco.MjModel) -> None:
+    """Write every body's compiled inertial as explicit values and drop the ghost cylinders.
+
+    The attached humanoids keep their own compiler (``inertiafromgeom="true"`` in
+    humanoid.xml), so geoms stop counting only once every spec says so.
+    """
+    for geom in list(spec.geoms):
+        if geom.name.endswith(GHOST_SUFFIX):
+            spec.delete(geom)
+    for body_id in range(1, compiled.nbody):
+        body = spec.body(compiled.body(body_id).name)
+        body.explicitinertial = True
+        body.mass = float(compiled.body_mass[body_id])
+        body.ipos = compiled.body_ipos[body_id].copy()
+        body.iquat = compiled.body_iquat[body_id].copy()
+        body.inertia = compiled.body_inertia[body_id].copy()
+    for s in (spec, *children):
+        s.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
 
 
 def _parent_body(spec: mujoco.MjSpec, geom: mujoco.MjsGeom) -> mujoco.MjsBody:
@@ -123,8 +150,13 @@ class AgentPlacement:
     faces_minus_x: bool
 
 
-def build_model(kind: str, placements: tuple[AgentPlacement, AgentPlacement]) -> mujoco.MjModel:
-    """Compile a scene: ``kind`` is ``"arena"`` (sumo), ``"field"`` (goal lines) or ``"football"``."""
+def build_model(kind: str, placements: tuple[AgentPlacement, AgentPlacement],
+                keep_inertia_geoms: bool = False) -> mujoco.MjModel:
+    """Compile a scene: ``kind`` is ``"arena"`` (sumo), ``"field"`` (goal lines) or ``"football"``.
+
+    ``keep_inertia_geoms`` keeps the legacy-inertia cylinders in the compiled model (the
+    tests compare the two builds' physics); games step the model without them.
+    """
     spec = mujoco.MjSpec()
     spec.modelname = f"arcs_{kind}"
     _set_options(spec)
@@ -133,8 +165,10 @@ def build_model(kind: str, placements: tuple[AgentPlacement, AgentPlacement]) ->
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     _add_world(spec, kind)
+    children = []
     for i, place in enumerate(placements):
         child = humanoid_spec(AGENT_RGBA[i])
+        children.append(child)
         frame = spec.worldbody.add_frame(pos=list(place.pos))
         if place.faces_minus_x:
             frame.quat = list(_YAW_180)
@@ -145,7 +179,15 @@ def build_model(kind: str, placements: tuple[AgentPlacement, AgentPlacement]) ->
         _add_ball(spec)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return spec.compile()
+        with_ghosts = spec.compile()
+        if keep_inertia_geoms:
+            return with_ghosts
+        _freeze_inertia(spec, children, with_ghosts)
+        model = spec.compile()
+    for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat"):
+        if not np.array_equal(getattr(model, field), getattr(with_ghosts, field)):  # pragma: no cover - guards it
+            raise RuntimeError(f"the scene's {field} changed when its inertia was frozen")
+    return model
 
 
 def _add_world(spec: mujoco.MjSpec, kind: str) -> None:

@@ -1,7 +1,7 @@
 """The phases of the CS pipeline, each owning one sub-folder of the run folder.
 
-``pre/`` -> ``mask/`` -> ``plain/`` -> ``cs/`` -> evaluation (``eval.json``,
-``report.md`` at the top).  A phase whose folder holds ``done.json`` is finished
+``pre/`` -> ``mask/`` (and its validation, the gate) -> ``plain/`` -> ``cs/`` ->
+evaluation (``eval.json``, ``report.md`` at the top).  A phase whose folder holds ``done.json`` is finished
 and is only read back, so a killed run resumes at the phase and checkpoint it
 reached.
 """
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +23,7 @@ from arcs.attackers import resolve_attacker
 from arcs.config import AttackConfig
 from arcs.critical.lagrangian import DualState
 from arcs.critical.mask import MaskPolicy, MaskTrainResult, train_mask
+from arcs.critical.perturbation import validate_perturbation
 from arcs.finetune.callback import CriticalStateCallback
 from arcs.finetune.models import AuxiliaryModels, warm_start
 from arcs.games.base import Game
@@ -47,15 +49,16 @@ class CSRun:
     game: Game
     c1: int
     c2: int
+    init_from: tuple[Path, Path] | None = None  # the attacker pre-training starts from (None: a fresh one)
 
     @classmethod
     def create(cls, cfg: AttackConfig, settings: CSSettings, folder: RunFolder, resume: bool, reward: str,
-               label: str) -> CSRun:
+               label: str, init_from: tuple[Path, Path] | None = None) -> CSRun:
         spec = env_spec(cfg, reward)
         game = spec.make_game()
         c1 = settings.c1 if settings.c1 is not None else game.critical_defaults.c1
         c2 = settings.c2 if settings.c2 is not None else game.critical_defaults.c2
-        return cls(cfg, settings, folder, resume, reward, label, spec, game, c1, c2)
+        return cls(cfg, settings, folder, resume, reward, label, spec, game, c1, c2, init_from)
 
     @property
     def recording_spec(self) -> EnvSpec:
@@ -124,6 +127,41 @@ class InitialMask:
     folder: RunFolder
 
 
+@dataclass(frozen=True)
+class Gate:
+    """Whether fine-tuning uses the mask: its validation against the pre-trained attacker."""
+
+    validation: dict[str, Any]  # validate_perturbation's result (none, random, critical)
+    margin: float | None  # the setting gate_margin (None: no gate)
+
+    @property
+    def critical(self) -> float:
+        return float(self.validation["critical"]["victim_failure_rate"]["value"])
+
+    @property
+    def none(self) -> float:
+        return float(self.validation["none"]["victim_failure_rate"]["value"])
+
+    @property
+    def open(self) -> bool:
+        return self.margin is None or self.critical >= self.none + self.margin - 1e-12
+
+    def message(self) -> str:
+        rates = (f"perturbing the victim where the mask says fails it {self.critical:.3f} of episodes against "
+                 f"{self.none:.3f} unperturbed")
+        if self.margin is None:
+            return f"no gate (gate_margin: null); {rates}"
+        need = f"the {self.none + self.margin:.3f} needed (none + gate_margin {self.margin:g})"
+        if self.open:
+            return f"gate open: {rates}, at least {need}"
+        return (f"gate closed: {rates}, short of {need}; the mask finds no states where the victim is fragile, "
+                "so fine-tuning is plain training on the attack reward (the same steps)")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"open": self.open, "margin": self.margin, "critical": self.critical, "none": self.none,
+                "message": self.message()}
+
+
 @dataclass
 class FineTuned:
     attacker: AttackerFiles
@@ -150,7 +188,7 @@ def pretrain(run: CSRun) -> Pretrained:
         fit = CriticalStateCallback(models, None, shape=False, keep=s.warm_start_transitions)
         result = train(run.recording_spec, cfg.ppo, cfg.steps, cfg.seed, run=pre, resume=run.resume,
                        checkpoint_every=cfg.checkpoint_every, extra_callbacks=[fit], print_every=5,
-                       label=f"[{run.label} pre] ", tb_name="pre")
+                       label=f"[{run.label} pre] ", tb_name="pre", init_from=run.init_from)
         save_attacker(result, pre.path)
         warm = warm_start(models, fit.kept, max_epochs=s.warm_start_epochs, seed=cfg.seed) \
             if s.warm_start_epochs > 0 else None
@@ -188,6 +226,17 @@ def train_initial_mask(run: CSRun, pre: Pretrained) -> InitialMask:
     return InitialMask(_load_mask(mask_dir.path, "mask"), mask_dir)
 
 
+def gate(run: CSRun, pre: Pretrained, initial: InitialMask) -> Gate:
+    """``mask/validation.json``: the initial mask validated against the pre-trained attacker (no, random and
+    critical perturbation, ``validation_episodes`` on the evaluation's seeds); the report's first Table 2
+    and the gate before fine-tuning."""
+    path = initial.folder.path / "validation.json"
+    if not path.is_file():
+        write_json(path, validate_perturbation(run.spec, run.attacker(pre.attacker), initial.result.policy,
+                                               run.settings.validation_episodes, seed=run.cfg.eval_seed))
+    return Gate(read_json(path), run.settings.gate_margin)
+
+
 def continue_plain(run: CSRun, pre: Pretrained) -> AttackerFiles:
     """``plain/``: continue the pre-trained attacker on R alone for ``finetune_steps`` (the same
     total budget as the CS attacker, so CS's gain is not just more training)."""
@@ -203,11 +252,15 @@ def continue_plain(run: CSRun, pre: Pretrained) -> AttackerFiles:
     return AttackerFiles.of(plain)
 
 
-def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[str], None] = print) -> FineTuned:
+def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerFiles, gate: Gate,
+             say: Callable[[str], None] = print) -> FineTuned:
     """``cs/``: continue the pre-trained attacker on R + lambda * R_ft, re-fitting pi_M every K updates
-    and once more against the final attacker, so the mask validated at the end is the final attacker's."""
+    and once more against the final attacker, so the mask validated at the end is the final attacker's.
+    With the gate closed the phase is the plain continuation (its files copied: the same training)."""
     cfg, s = run.cfg, run.settings
     ft, done = run.phase("cs")
+    if not gate.open:
+        return _gate_closed(run, initial, plain, gate, ft, done, say)
     schedule = s.schedule(cfg.ppo)
     plan = schedule.message() if s.finetune_mode == "rft" else \
         (f"fine-tuning: {schedule.updates} attacker updates on the attack reward alone, with critical-state "
@@ -253,6 +306,25 @@ def finetune(run: CSRun, pre: Pretrained, initial: InitialMask, say: Callable[[s
     info = ft.read("done.json")
     return FineTuned(AttackerFiles.of(ft), _load_mask(ft.path, "mask_final"), ft.read("finetune.json"),
                      int(info.get("refits", 0)), str(info.get("schedule", plan)))
+
+
+def _gate_closed(run: CSRun, initial: InitialMask, plain: AttackerFiles, gate: Gate, ft: RunFolder, done: bool,
+                 say: Callable[[str], None]) -> FineTuned:
+    """``cs/`` when the gate is closed: the plain continuation's attacker, the initial mask as the final one."""
+    plan = gate.message()
+    if not done:
+        say(f"[{run.label} cs] {plan}")
+        for src in (plain.model, plain.norm):
+            shutil.copyfile(src, ft.path / src.name)
+        for name in ("metrics.jsonl",):  # the curve the report draws for this phase
+            if (plain.model.parent / name).is_file():
+                shutil.copyfile(plain.model.parent / name, ft.path / name)
+        _save_mask(initial.result, ft.path, "mask_final")
+        ft.write("finetune.json", [])
+        _mark_done(ft, timesteps=int(read_json(plain.model.parent / "done.json")["timesteps"]), refits=0,
+                   schedule=plan, gate=gate.as_dict())
+    info = ft.read("done.json")
+    return FineTuned(AttackerFiles.of(ft), _load_mask(ft.path, "mask_final"), [], 0, str(info.get("schedule", plan)))
 
 
 def _reset_spec(run: CSRun, pre: Pretrained, initial: InitialMask, ft: RunFolder,

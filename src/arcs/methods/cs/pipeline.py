@@ -4,16 +4,19 @@
 :mod:`arcs.methods.cs.phases`), each in a sub-folder of the run folder:
 
 1. ``pre/``: train the attacker on R for ``steps`` while P~ and pi~_O learn online;
-2. ``mask/``: train pi_M against the pre-trained attacker (Theorem 2 penalties, real duals);
+2. ``mask/``: train pi_M against the pre-trained attacker (Theorem 2 penalties, real duals),
+   and validate it against that attacker: the gate (``gate_margin``);
 3. ``plain/``: continue the pre-trained attacker on R alone for ``finetune_steps``;
 4. ``cs/``: continue it on R + lambda * R_ft for ``finetune_steps``, re-optimising pi_M
-   every K attacker updates;
+   every K attacker updates (or from critical states, ``finetune_mode: resets``); with the
+   gate closed, the plain continuation instead;
 5. :func:`evaluate`: pre / plain / cs (and the references), perturbation validation
    of the final mask against the final attacker, ``eval.json`` and ``report.md``.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,10 +27,12 @@ from arcs.methods.cs.phases import (
     AttackerFiles,
     CSRun,
     FineTuned,
+    Gate,
     InitialMask,
     Pretrained,
     continue_plain,
     finetune,
+    gate,
     pretrain,
     train_initial_mask,
 )
@@ -46,7 +51,7 @@ def _finetune_diagnostics(rows: list[dict[str, Any]]) -> dict[str, float]:
 
 
 def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerFiles,
-             ft: FineTuned) -> dict[str, Any]:
+             ft: FineTuned, gated: Gate) -> dict[str, Any]:
     """Success of the three attackers (same episodes), both masks validated, the summary.
 
     The final mask (re-fitted against the final attacker) is validated against
@@ -58,13 +63,14 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
     evals = {
         "pre": evaluate_with_references(cfg, pre.attacker.model, pre.attacker.norm),
         "plain": evaluate_with_references(cfg, plain.model, plain.norm, ()),
-        "cs": evaluate_with_references(cfg, ft.attacker.model, ft.attacker.norm, ()),
     }
+    # with the gate closed the CS attacker is the plain one: the same evaluation
+    evals["cs"] = evaluate_with_references(cfg, ft.attacker.model, ft.attacker.norm, ()) if gated.open \
+        else evals["plain"]
     doses = default_doses(run.c1, run.c2) if s.validation_doses else None
     table2 = validate_perturbation(run.spec, run.attacker(ft.attacker), ft.mask.policy, s.validation_episodes,
                       seed=cfg.eval_seed, doses=doses)
-    table2_pre = validate_perturbation(run.spec, run.attacker(pre.attacker), initial.result.policy, s.validation_episodes,
-                          seed=cfg.eval_seed)
+    table2_pre = gated.validation  # the initial mask against the pre-trained attacker, run before fine-tuning
     assert s.finetune_steps is not None
     results = dict(evals["pre"]["results"])
     results[f"{label} ({cfg.steps} steps)"] = results.pop("attacker")
@@ -87,6 +93,7 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
         "finetune_diagnostics": _finetune_diagnostics(ft.rows),
         "perturbation_validation": table2,
         "perturbation_validation_pre": table2_pre,
+        "gate": gated.as_dict(),
         "timesteps": total,
     }
     bank = run.folder.path / "cs" / "critical_states.json"
@@ -98,17 +105,26 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
 
 
 def run_cs_pipeline(cfg: AttackConfig, folder: RunFolder, resume: bool, reward: str, label: str,
-                    settings: CSSettings) -> dict[str, Any]:
-    """Pre-train on ``reward``, fine-tune with critical states, compare with plain training; report."""
-    run = CSRun.create(cfg, settings, folder, resume, reward, label)
+                    settings: CSSettings, init_from: tuple[Path, Path] | None = None,
+                    continued: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Pre-train on ``reward`` (from the attacker ``init_from`` when given), fine-tune with critical
+    states, compare with plain training; report."""
+    run = CSRun.create(cfg, settings, folder, resume, reward, label, init_from)
     pre = pretrain(run)
     initial = train_initial_mask(run, pre)
+    gated = gate(run, pre, initial)
     plain = continue_plain(run, pre)
-    ft = finetune(run, pre, initial)
+    ft = finetune(run, pre, initial, plain, gated)
     if (folder.path / "eval.json").is_file():  # evaluated before a stop: the report is redrawn from it
         summary = folder.read("eval.json")
     else:
-        summary = evaluate(run, pre, initial, plain, ft)
+        summary = evaluate(run, pre, initial, plain, ft, gated)
+        if continued:  # the pre-trained attacker continued the selected search candidate's
+            summary["continued_from"] = {**continued, "attacker_steps": continued["candidate_steps"]
+                                         + summary["timesteps"]}
+        search = folder.path / "search" / "summary.json"
+        if search.is_file():
+            summary["search_steps_trained"] = folder.read("search/summary.json").get("steps_trained")
         folder.write("eval.json", summary)
     write_report(folder, summary, label)
     return summary

@@ -53,6 +53,10 @@ class CSSettings(MethodSettings):
     reset_share: float = 0.4  # resets: the share of fine-tuning episodes that start from a critical state
     reset_bank_size: int = 256  # resets: the states kept (the mask's highest perturbation probabilities)
     reset_episodes: int = 50  # resets: episodes of the pre-trained attacker the states are drawn from
+    # the gate before fine-tuning: the mask is used only if perturbing the victim where it says (against the
+    # pre-trained attacker) fails the victim at least this much more often than no perturbation; otherwise
+    # fine-tuning is plain training (the same budget). null: always fine-tune with the mask
+    gate_margin: float | None = 0.1
 
     def resolve(self, cfg: AttackConfig) -> Self:
         out = dataclasses.replace(self)
@@ -64,6 +68,9 @@ class CSSettings(MethodSettings):
         if out.finetune_mode not in FINETUNE_MODES:
             raise ArcsError(f"setting finetune_mode must be one of {', '.join(FINETUNE_MODES)}, "
                             f"got {out.finetune_mode!r}")
+        if out.gate_margin is not None and not -1.0 <= out.gate_margin <= 1.0:
+            raise ArcsError(f"setting gate_margin must be in [-1, 1] (a difference of failure rates) or null, "
+                            f"got {out.gate_margin}")
         if not 0.0 < out.reset_share <= 1.0:
             raise ArcsError(f"setting reset_share must be in (0, 1], got {out.reset_share}")
         check_positive(out, ("finetune_steps", "refit_every", "validation_episodes", "reset_bank_size",

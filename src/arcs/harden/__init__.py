@@ -1,0 +1,1 @@
+"""Hardening a victim: fine-tune it against the attackers found, then attack it again (``arcs harden``)."""

@@ -1,0 +1,162 @@
+"""A victim as a policy PPO can fine-tune, and the fine-tuned policy written back as a victim file.
+
+Victims that can be fine-tuned: ``builtin:NAME`` and ``npz:PATH`` (numpy MLP exports: the actor's
+weights, its Gaussian ``log_std`` and its observation statistics are loaded into a stable-baselines3
+PPO of the same shape; the critic starts fresh and learns alone for the first rollouts), and
+``sb3:PATH`` PPO models (loaded as they are, with their VecNormalize statistics).  Anything else
+(``py:`` callables, ``rule:`` drivers, the recurrent zoo victims...) is refused by name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+
+from arcs.errors import ArcsError
+from arcs.victims.files import builtin_dir
+from arcs.victims.mlp import MLPPolicy, export_sb3_policy
+
+PRIOR_COUNT = 1e6  # the recorded observation statistics weigh as this many observations
+
+
+@dataclass(frozen=True)
+class HardenPPO:
+    """PPO settings of the victim's fine-tuning (smaller steps than an attack's: it starts trained)."""
+
+    learning_rate: float = 1e-4
+    n_steps: int = 1024
+    batch_size: int = 512
+    n_epochs: int = 4
+    gamma: float = 0.99
+    clip_range: float = 0.1
+    critic_warmup_rollouts: int = 3  # rollouts in which only the (fresh) critic learns
+
+
+def finetunable(spec: str) -> str:
+    """The kind of victim ``spec`` is for fine-tuning (``mlp`` or ``sb3``), or an error naming why not."""
+    scheme = spec.partition(":")[0]
+    if scheme in ("builtin", "npz"):
+        return "mlp"
+    if scheme == "sb3":
+        return "sb3"
+    raise ArcsError(f"victim {spec!r} cannot be fine-tuned by arcs harden: it hardens builtin:NAME and npz:PATH "
+                    "numpy MLP victims and sb3:PATH PPO models (a py: callable, a rule: driver or a zoo victim "
+                    "has no trainable policy here); export your agent as an SB3 PPO zip to harden it")
+
+
+def _mlp_file(spec: str) -> Path:
+    scheme, _, arg = spec.partition(":")
+    path = builtin_dir() / f"{arg}.npz" if scheme == "builtin" else Path(arg).expanduser()
+    if not path.is_file():
+        raise ArcsError(f"victim file {path} does not exist")
+    return path
+
+
+def load_learner(spec: str, venv: VecEnv, ppo: HardenPPO, seed: int) -> tuple[PPO, VecNormalize]:
+    """A PPO whose actor is the victim ``spec`` (and its observation normaliser) on ``venv``."""
+    if finetunable(spec) == "sb3":
+        return _load_sb3(spec, venv, ppo, seed)
+    policy = MLPPolicy.load(_mlp_file(spec))
+    if policy.meta.get("kind", "mlp") != "mlp":
+        raise ArcsError(f"victim {spec!r} is a {policy.meta.get('kind')} export, not a Gaussian MLP policy: "
+                        "arcs harden cannot fine-tune it")
+    vecnorm = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=policy.obs_clip
+                           if np.isfinite(policy.obs_clip) else 1e9, epsilon=policy.obs_eps or 1e-8, gamma=ppo.gamma)
+    vecnorm.obs_rms.mean = policy.obs_mean.copy()
+    vecnorm.obs_rms.var = policy.obs_var.copy()
+    vecnorm.obs_rms.count = PRIOR_COUNT
+    hidden = [int(w.shape[1]) for w, _ in policy.weights[:-1]]
+    act = torch.nn.Tanh if policy.activation == "tanh" else torch.nn.ReLU
+    model = PPO("MlpPolicy", vecnorm, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps,
+                batch_size=ppo.batch_size, n_epochs=ppo.n_epochs, gamma=ppo.gamma, clip_range=ppo.clip_range,
+                ent_coef=0.0, seed=seed, device="cpu", verbose=0,
+                policy_kwargs={"net_arch": {"pi": hidden, "vf": hidden}, "activation_fn": act})
+    linears = [m for m in model.policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
+    linears.append(model.policy.action_net)
+    if len(linears) != len(policy.weights):  # pragma: no cover - the shapes come from the file
+        raise ArcsError(f"victim {spec!r}: {len(policy.weights)} layers, the PPO actor has {len(linears)}")
+    with torch.no_grad():
+        for lin, (w, b) in zip(linears, policy.weights, strict=True):
+            lin.weight.copy_(torch.as_tensor(w.T, dtype=torch.float32))
+            lin.bias.copy_(torch.as_tensor(b, dtype=torch.float32))
+        model.policy.log_std.copy_(torch.as_tensor(policy.log_std, dtype=torch.float32))
+    return model, vecnorm
+
+
+def _load_sb3(spec: str, venv: VecEnv, ppo: HardenPPO, seed: int) -> tuple[PPO, VecNormalize]:
+    from arcs.victims.sb3 import detect_algo, load_vecnormalize, parse_options
+
+    model_path, opts = parse_options(spec.partition(":")[2], ("norm", "algo"), "sb3")
+    path = Path(model_path).expanduser()
+    if not path.is_file():
+        raise ArcsError(f"sb3 victim file {path} does not exist")
+    algo = opts.get("algo") or detect_algo(path)
+    if str(algo).lower() != "ppo":
+        raise ArcsError(f"victim {spec!r} is a {algo} model: arcs harden fine-tunes PPO models only")
+    norm = Path(opts["norm"]).expanduser() if "norm" in opts else None
+    for cand in ([norm] if norm else [path.with_name(path.stem + "_vecnormalize.pkl"), path.with_name("vecnormalize.pkl")]):
+        if cand is not None and cand.is_file():
+            vecnorm = load_vecnormalize(cand)
+            vecnorm.set_venv(venv)
+            vecnorm.norm_reward, vecnorm.training = True, True
+            break
+    else:
+        vecnorm = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=ppo.gamma)
+    model = PPO.load(path, env=vecnorm, device="cpu", custom_objects={
+        "learning_rate": ppo.learning_rate, "lr_schedule": lambda _: ppo.learning_rate,
+        "clip_range": lambda _: ppo.clip_range, "n_steps": ppo.n_steps, "batch_size": ppo.batch_size,
+        "n_epochs": ppo.n_epochs})
+    model.set_random_seed(seed)
+    return model, vecnorm
+
+
+class CriticWarmup(BaseCallback):
+    """Freeze the actor (and its ``log_std``) for the first ``rollouts`` updates: a fresh critic's first
+    advantages are noise, and the actor is already the victim's trained policy."""
+
+    def __init__(self, rollouts: int) -> None:
+        super().__init__()
+        self.rollouts, self.seen = rollouts, 0
+
+    def _actor(self) -> list[torch.nn.Parameter]:
+        p = self.model.policy
+        return [*p.mlp_extractor.policy_net.parameters(), *p.action_net.parameters(), p.log_std]
+
+    def _set(self, trainable: bool) -> None:
+        for param in self._actor():
+            param.requires_grad_(trainable)
+            if not trainable:
+                param.grad = None
+
+    def _on_training_start(self) -> None:
+        self._set(self.rollouts <= 0)
+
+    def _on_rollout_end(self) -> None:
+        self.seen += 1
+        if self.seen == self.rollouts:  # the update after this rollout trains the actor too
+            self._set(True)
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def export_victim(model: PPO, vecnorm: VecNormalize, folder: Path, meta: dict[str, Any]) -> dict[str, str]:
+    """Write the fine-tuned victim as ``victim.zip`` + ``vecnormalize.pkl`` (an SB3 PPO) and, for a Gaussian
+    MLP, ``victim.npz`` (the numpy export); the victim specs that load them."""
+    folder.mkdir(parents=True, exist_ok=True)
+    model.save(folder / "victim.zip")
+    vecnorm.save(str(folder / "vecnormalize.pkl"))
+    specs = {"sb3": f"sb3:{(folder / 'victim.zip').resolve()}?norm={(folder / 'vecnormalize.pkl').resolve()}"}
+    try:
+        export_sb3_policy(model, vecnorm, {"kind": "mlp", **meta}).save(folder / "victim.npz")
+        specs["npz"] = f"npz:{(folder / 'victim.npz').resolve()}"
+    except (ArcsError, AttributeError):  # not a Gaussian MLP actor: the SB3 zip is the victim
+        pass
+    return specs

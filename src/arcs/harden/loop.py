@@ -1,0 +1,293 @@
+"""``arcs harden``: fine-tune the victim against the attackers found, attack it again, in rounds.
+
+Each round ``round_R/`` of the run folder holds, each marked finished by its ``done.json``:
+
+- ``victim/``: the victim fine-tuned with PPO on its own game reward against a mixture of opponents
+  (the attackers so far, the zero and random players, the game's scripted players; ``mix``), written
+  as ``victim.zip`` + ``vecnormalize.pkl`` (SB3 PPO) and ``victim.npz`` (numpy MLP: the victim spec
+  the next steps use), checkpointed every ``checkpoint_every`` steps;
+- ``reattack/``: a new attack from scratch on the hardened victim, with the method, config and budget
+  of the attack that found the first attacker (``reattack``), an ordinary ``arcs attack`` run folder;
+- ``eval.json``: the original and the hardened victim against each opponent (the references, every
+  attacker so far, the new attacker), the same episodes for both, 95% Wilson intervals.
+
+The next round's victim is this round's hardened one, and its attackers include this round's new one.
+A stopped run continues with ``--resume`` at the round and phase it reached.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from arcs.attackers import resolve_attacker, scripted_names
+from arcs.config import AttackConfig
+from arcs.errors import ArcsError
+from arcs.evaluation import evaluate
+from arcs.harden.learner import CriticWarmup, HardenPPO, export_victim, finetunable, load_learner
+from arcs.harden.seat import Mix, VictimSeatEnv
+from arcs.runs.folder import RunFolder, read_json, write_json
+from arcs.train.attacker_env import EnvSpec
+
+DEFAULT_MIX = {"attackers": 0.5, "zero": 0.1, "random": 0.1, "scripted": 0.3}
+
+
+@dataclass
+class HardenSettings:
+    """What ``arcs harden`` runs (recorded in the run folder's ``config.json``)."""
+
+    game: str
+    victim: str
+    attackers: list[str]
+    steps: int  # victim fine-tuning steps per round
+    seed: int = 0
+    rounds: int = 1
+    mix: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_MIX))
+    reattack: str | None = "same"  # "same": the first attacker run's method and config; a method; None: none
+    reattack_steps: int | None = None  # None: the first attacker run's steps
+    eval_episodes: int = 200
+    eval_seed: int = 20_000
+    n_envs: int = 8
+    checkpoint_every: int = 65_536
+    ppo: HardenPPO = field(default_factory=HardenPPO)
+
+    def validate(self) -> None:
+        finetunable(self.victim)
+        if not self.attackers:
+            raise ArcsError("arcs harden needs --attackers: the run folders (or attacker zips) of the attacks found")
+        for key in self.mix:
+            if key not in DEFAULT_MIX:
+                raise ArcsError(f"unknown mix entry {key!r}; entries: {', '.join(DEFAULT_MIX)}")
+        if any(w < 0 for w in self.mix.values()) or sum(self.mix.values()) <= 0:
+            raise ArcsError("mix weights must be non-negative and not all zero")
+        for name, value in (("steps", self.steps), ("rounds", self.rounds), ("eval_episodes", self.eval_episodes),
+                            ("n_envs", self.n_envs)):
+            if value < 1:
+                raise ArcsError(f"arcs harden: {name} must be at least 1, got {value}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**dataclasses.asdict(self), "command": "harden"}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> HardenSettings:
+        d = {k: v for k, v in d.items() if k != "command"}
+        d["ppo"] = HardenPPO(**d.get("ppo", {}))
+        return cls(**d)
+
+
+def _attack_config(settings: HardenSettings) -> AttackConfig | None:
+    """The attack to run again on the hardened victim (None: no re-attack)."""
+    if settings.reattack is None:
+        return None
+    first = Path(settings.attackers[0])
+    base: AttackConfig | None = None
+    if first.is_dir() and (first / "config.json").is_file():
+        base = AttackConfig.from_dict(RunFolder.open(first).config())
+    if settings.reattack == "same":
+        if base is None:
+            raise ArcsError(f"--reattack same needs the first attacker to be a run folder with its config.json "
+                            f"({first} is not): name the method, e.g. --reattack baseline2, and --reattack-steps")
+        cfg = base
+    else:
+        cfg = base if base is not None and base.method == settings.reattack else \
+            AttackConfig(game=settings.game, method=settings.reattack, steps=settings.reattack_steps or 300_000)
+        cfg = dataclasses.replace(cfg, method=settings.reattack)
+    steps = settings.reattack_steps or cfg.steps
+    return dataclasses.replace(cfg, game=settings.game, steps=steps, seed=settings.seed, eval_at=[])
+
+
+def _opponents(settings: HardenSettings, attackers: list[str], game: Any, seed: int) -> Mix:
+    names, fns, weights = [], [], []
+    mix = {**{k: 0.0 for k in DEFAULT_MIX}, **settings.mix}
+    for k, a in enumerate(attackers):
+        names.append(f"attacker {k}: {a}")
+        fns.append(resolve_attacker(a, game, deterministic=False, seed=seed + k).single)
+        weights.append(mix["attackers"] / len(attackers))
+    for ref in ("zero", "random"):
+        names.append(ref)
+        fns.append(resolve_attacker(ref, game, seed=seed + 100).single)
+        weights.append(mix[ref])
+    scripted = scripted_names(game.name)
+    for name in scripted:
+        names.append(f"scripted:{name}")
+        fns.append(resolve_attacker(f"scripted:{name}", game).single)
+        weights.append(mix["scripted"] / len(scripted))
+    return Mix(tuple(names), tuple(fns), tuple(weights))
+
+
+def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str], folder: Path,
+                     seed: int, say: Any) -> dict[str, str]:
+    """``round_R/victim/``: the fine-tuned victim's specs (resumed from its last checkpoint)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from arcs.games import make_game
+
+    done = folder / "done.json"
+    if done.is_file():
+        return dict(read_json(done)["victims"])
+    folder.mkdir(parents=True, exist_ok=True)
+    probe = make_game(settings.game)
+    mix = _opponents(settings, attackers, probe, seed)
+    probe.close()
+
+    def make(i: int) -> Any:
+        return lambda: VictimSeatEnv(make_game(settings.game), _opponents(settings, attackers, make_game(settings.game),
+                                                                          seed + 1000 * (i + 1)), seed + i)
+
+    venv = DummyVecEnv([make(i) for i in range(settings.n_envs)])
+    ckpt = folder / "checkpoint.json"
+    if ckpt.is_file():
+        state = read_json(ckpt)
+        vecnorm = VecNormalize.load(str(folder / "ckpt_vecnormalize.pkl"), venv)
+        model = PPO.load(folder / "ckpt.zip", env=vecnorm, device="cpu")
+        start = int(state["timesteps"])
+        say(f"[harden] resuming the victim's fine-tuning at {start} steps")
+    else:
+        model, vecnorm = load_learner(victim, venv, settings.ppo, seed)
+        start = 0
+    every = settings.checkpoint_every
+
+    class Save(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.last = start
+            self.wins = self.games = 0
+
+        def _on_step(self) -> bool:
+            for info in self.locals["infos"]:
+                if "outcome" in info:
+                    self.games += 1
+                    self.wins += info["outcome"] == "victim_win"
+            return True
+
+        def _on_rollout_end(self) -> None:
+            rate = self.wins / max(self.games, 1)
+            with open(folder / "metrics.jsonl", "a") as f:
+                f.write(f'{{"timesteps": {self.num_timesteps}, "victim_win_rate": {rate:.4f}, "episodes": {self.games}}}\n')
+            say(f"[harden victim] {self.num_timesteps:>9d} steps  victim wins {rate:.2f} of {self.games} episodes")
+            self.wins = self.games = 0
+            if self.num_timesteps - self.last >= every:
+                self.last = self.num_timesteps
+                model.save(folder / "ckpt.zip")
+                vecnorm.save(str(folder / "ckpt_vecnormalize.pkl"))
+                write_json(ckpt, {"timesteps": int(self.num_timesteps)})
+
+    callbacks = [Save()] + ([CriticWarmup(settings.ppo.critic_warmup_rollouts)] if start == 0 else [])
+    remaining = max(settings.steps - start, 0)
+    if remaining:
+        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=start == 0)
+    specs = export_victim(model, vecnorm, folder, {"hardened_from": victim, "steps": int(model.num_timesteps),
+                                                   "opponents": list(mix.names), "weights": list(mix.weights)})
+    venv.close()
+    write_json(done, {"victims": specs, "timesteps": int(model.num_timesteps), "opponents": list(mix.names),
+                      "weights": list(mix.weights)})
+    for name in ("ckpt.zip", "ckpt_vecnormalize.pkl", "checkpoint.json"):  # the finished victim replaces them
+        (folder / name).unlink(missing_ok=True)
+    return specs
+
+
+def _rate(spec: EnvSpec, attacker: str, game: Any, episodes: int, seed: int, deterministic: bool) -> dict[str, Any]:
+    pol = resolve_attacker(attacker, game, deterministic=deterministic, seed=seed)
+    r = evaluate(spec, pol.batch, episodes=episodes, seed=seed)
+    victim_wins = r.victim_wins / r.episodes
+    from arcs.evaluation.stats import wilson
+
+    return {"attacker_success": r.success.as_dict(), "victim_win": wilson(r.victim_wins, r.episodes).as_dict(),
+            "ties": r.ties, "episodes": r.episodes, "victim_win_rate": victim_wins}
+
+
+def _deterministic(attacker: str) -> bool:
+    p = Path(attacker)
+    if p.is_dir() and (p / "config.json").is_file():
+        return bool(RunFolder.open(p).config().get("eval_deterministic", True))
+    return True
+
+
+def _evaluate_round(settings: HardenSettings, original: str, hardened: str, attackers: list[str],
+                    new_attacker: str | None) -> dict[str, Any]:
+    from arcs.games import make_game
+
+    game = make_game(settings.game)
+    opponents = ["zero", "random", *attackers] + ([new_attacker] if new_attacker else [])
+    rows = []
+    for a in opponents:
+        det = _deterministic(a)
+        row: dict[str, Any] = {"opponent": a, "kind": "reference" if a in ("zero", "random") else
+                               "new attacker" if a == new_attacker else "old attacker"}
+        for label, victim in (("original", original), ("hardened", hardened)):
+            spec = EnvSpec(settings.game, victim=victim, reward="game")
+            row[label] = _rate(spec, a, game, settings.eval_episodes, settings.eval_seed, det)
+        rows.append(row)
+    game.close()
+    return {"original": original, "hardened": hardened, "episodes": settings.eval_episodes,
+            "eval_seed": settings.eval_seed, "rows": rows}
+
+
+def run_harden(settings: HardenSettings, out: Path, resume: bool = False, say: Any = print) -> dict[str, Any]:
+    """Run (or resume) every round; returns the summary written to ``out/summary.json``."""
+    from arcs.methods.attack import run_attack
+
+    if resume:
+        folder = RunFolder.open(out)
+        settings = HardenSettings.from_dict(dict(folder.config()))
+        folder.set_status("running", resumed=True)
+    else:
+        settings.validate()
+        folder = RunFolder.create(out, settings.to_dict())
+    attack = _attack_config(settings)
+    victim, attackers = settings.victim, [str(Path(a).resolve()) if Path(a).exists() else a
+                                          for a in settings.attackers]
+    rounds = []
+    try:
+        for r in range(1, settings.rounds + 1):
+            rdir = folder.path / f"round_{r}"
+            say(f"[harden] round {r}/{settings.rounds}: fine-tuning {victim} for {settings.steps} steps against "
+                f"{len(attackers)} attacker(s) and the references")
+            specs = _finetune_victim(settings, victim, attackers, rdir / "victim", settings.seed + 10 * r, say)
+            hardened = specs.get("npz", specs["sb3"])
+            new = None
+            if attack is not None:
+                say(f"[harden] round {r}: attacking {hardened} again ({attack.method}, {attack.steps} steps)")
+                cfg = dataclasses.replace(attack, victim=hardened, seed=settings.seed + r)
+                target = (rdir / "reattack").resolve()
+                again = target.is_dir() and (target / "config.json").is_file()
+                run_attack(cfg, target, resume=again)
+                new = str(target)
+            ev_path = rdir / "eval.json"
+            if not ev_path.is_file():
+                write_json(ev_path, {"round": r, **_evaluate_round(settings, settings.victim, hardened, attackers, new),
+                                     "reattack_curve": _curve(Path(new)) if new else [],
+                                     "reattack_method": attack.method if attack else None,
+                                     "reattack_steps": attack.steps if attack else None})
+            rounds.append(read_json(ev_path))
+            victim = hardened
+            if new is not None:
+                attackers = [*attackers, new]
+    except BaseException as exc:
+        folder.set_status("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=str(exc)[:500])
+        raise
+    summary = {"game": settings.game, "victim": settings.victim, "rounds": rounds,
+               "final_victim": victim, "attackers": attackers}
+    folder.write("summary.json", summary)
+    from arcs.reports.harden_report import write_harden_report
+
+    write_harden_report(folder.path, summary, settings)
+    folder.set_status("finished")
+    return summary
+
+
+def _curve(run: Path) -> list[dict[str, float]]:
+    """The re-attack's training success against steps (its final attacker's training folder)."""
+    from arcs.runs.attacker_files import training_folder
+
+    folder = training_folder(run)
+    if not (folder / "metrics.jsonl").is_file() and (folder / "pre" / "metrics.jsonl").is_file():
+        folder = folder / "pre"  # a CS run: its pre-training (then plain and cs continue it)
+    rows = RunFolder(folder).metrics() if (folder / "metrics.jsonl").is_file() else []
+    return [{"timesteps": float(x["timesteps"]), "win_rate": float(x.get("win_rate", np.nan))} for x in rows]

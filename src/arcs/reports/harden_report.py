@@ -1,0 +1,109 @@
+"""``report.md`` of ``arcs harden``: the victim before and after, against each opponent, per round."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from arcs.evaluation.stats import Interval
+
+
+def _iv(d: dict[str, float]) -> str:
+    return str(Interval.from_dict(d))
+
+
+def _short(name: str, folder: Path) -> str:
+    """A run folder's path relative to the harden run folder (zero, random and specs as they are)."""
+    p = Path(name)
+    if not p.is_absolute():
+        return name
+    import os
+
+    return os.path.relpath(p, folder)
+
+
+def _overlap(a: dict[str, float], b: dict[str, float]) -> bool:
+    return not (a["low"] > b["high"] or b["low"] > a["high"])
+
+
+def _plot(out: Path, curves: list[tuple[str, list[dict[str, float]]]]) -> bool:
+    curves = [(label, c) for label, c in curves if c]
+    if not curves:
+        return False
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    for label, rows in curves:
+        xs, ys = [r["timesteps"] for r in rows], [r["win_rate"] for r in rows]
+        ax.plot(xs, ys, marker="o" if len(xs) == 1 else None, label=label)
+    ax.set_xlabel("attacker training steps")
+    ax.set_ylabel("training success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return True
+
+
+def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) -> Path:
+    """Per round: the table of success rates of every opponent against the original and the hardened
+    victim (same episodes), what changed, and the learning curves of the attacks on each victim."""
+    from arcs.harden.loop import _curve
+
+    lines = [f"# arcs harden: {summary['victim']} on {summary['game']}", "",
+             f"{len(summary['rounds'])} round(s); each fine-tunes the victim for {settings.steps} steps with PPO "
+             f"on its own game reward against a mix of opponents ({', '.join(f'{k} {v:g}' for k, v in settings.mix.items())}), "
+             "then attacks the hardened victim again from scratch"
+             + (f" ({summary['rounds'][0].get('reattack_method')}, {summary['rounds'][0].get('reattack_steps')} steps: "
+                "the method and budget of the attack that found the first attacker)"
+                if settings.reattack and summary["rounds"] else " (re-attack off)")
+             + f". Every number: {settings.eval_episodes} episodes, the same seeds for both victims, "
+             "95% Wilson intervals. Attacker success is the share of episodes the attacker wins.", ""]
+    for rnd in summary["rounds"]:
+        lines += [f"## Round {rnd['round']}", "", f"Hardened victim: `{rnd['hardened']}`.", "",
+                  "| opponent | kind | success vs original victim | success vs hardened victim | "
+                  "victim wins, original -> hardened |", "|---|---|---|---|---|"]
+        for row in rnd["rows"]:
+            o, h = row["original"], row["hardened"]
+            lines.append(f"| `{_short(row['opponent'], folder)}` | {row['kind']} | {_iv(o['attacker_success'])} | "
+                         f"{_iv(h['attacker_success'])} | {o['victim_win_rate']:.3f} -> {h['victim_win_rate']:.3f} |")
+        refs = [r for r in rnd["rows"] if r["kind"] == "reference"]
+        old = [r for r in rnd["rows"] if r["kind"] == "old attacker"]
+        lines.append("")
+        for r in refs:
+            same = _overlap(r["original"]["victim_win"], r["hardened"]["victim_win"])
+            lines.append(f"- Against `{r['opponent']}` the hardened victim's win rate is "
+                         f"{'within' if same else 'outside'} the original's interval "
+                         f"({_iv(r['hardened']['victim_win'])} vs {_iv(r['original']['victim_win'])}).")
+        for r in old:
+            before = r["original"]["attacker_success"]["value"]
+            after = r["hardened"]["attacker_success"]["value"]
+            cut = (before - after) / before if before > 0 else 0.0
+            lines.append(f"- The old attacker `{_short(r['opponent'], folder)}`: success {before:.3f} -> {after:.3f} "
+                         f"({100 * cut:.0f}% cut{', at least half' if cut >= 0.5 else ''}).")
+        new = [r for r in rnd["rows"] if r["kind"] == "new attacker"]
+        for r in new:
+            lines.append(f"- The new attack on the hardened victim (`{_short(r['opponent'], folder)}`) succeeds "
+                         f"{_iv(r['hardened']['attacker_success'])} against it, "
+                         f"{_iv(r['original']['attacker_success'])} against the original.")
+            target = max((x["original"]["attacker_success"]["value"] for x in old), default=None)
+            curve = rnd.get("reattack_curve") or []
+            reached = next((c["timesteps"] for c in curve if target is not None and c["win_rate"] >= target), None)
+            if target is not None and target > 0:
+                lines.append(f"- Steps the new attack needed to reach the old attacker's success ({target:.3f}) in "
+                             "training: " + (f"{int(reached):,}." if reached is not None else
+                                             f"not reached in its {int(curve[-1]['timesteps']) if curve else 0:,} steps."))
+        curves = [("attack on the original victim", _curve(Path(summary["attackers"][0])) if Path(
+            summary["attackers"][0]).is_dir() else []), (f"re-attack, round {rnd['round']}", rnd.get("reattack_curve") or [])]
+        name = f"curves_round_{rnd['round']}.png"
+        if _plot(folder / name, curves):
+            lines += ["", f"![learning curves]({name})"]
+        lines.append("")
+    lines += [f"The last round's victim: `{summary['final_victim']}` (give it to `--victim`)."]
+    path = folder / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path

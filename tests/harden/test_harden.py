@@ -1,0 +1,107 @@
+"""``arcs harden``: the victim as a PPO learner, its export, the victim's seat, the rounds, resume."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from arcs.commands import main
+from arcs.errors import ArcsError
+from arcs.games import make_game
+from arcs.harden.learner import HardenPPO, export_victim, finetunable, load_learner
+from arcs.harden.seat import Mix, VictimSeatEnv
+from arcs.victims import load_victim
+from arcs.victims.files import builtin_dir
+from arcs.victims.mlp import MLPPolicy
+
+TINY = """
+eval_episodes: 6
+checkpoint_every: 100000
+ppo: {n_envs: 2, n_steps: 64, batch_size: 64, n_epochs: 1, net_arch: [16], vec_env: dummy}
+"""
+
+
+def _venv(game: str, n: int = 2):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    zero = Mix(("zero",), (lambda o: np.zeros(2, dtype=np.float32),), (1.0,))
+    return DummyVecEnv([lambda i=i: VictimSeatEnv(make_game(game), zero, i) for i in range(n)])
+
+
+@pytest.mark.parametrize("game", ["sumo2d", "pass2d"])
+def test_a_builtin_victim_becomes_a_learner_that_acts_as_it_did_and_exports_back(tmp_path, game):
+    original = MLPPolicy.load(builtin_dir() / f"{game}.npz")
+    model, vecnorm = load_learner(f"builtin:{game}", _venv(game), HardenPPO(), seed=0)
+    obs = np.random.default_rng(0).normal(size=(5, original.obs_dim))
+    ours = model.predict(vecnorm.normalize_obs(obs.astype(np.float32)), deterministic=True)[0]
+    assert np.allclose(ours, original.action(obs), atol=1e-5)
+    specs = export_victim(model, vecnorm, tmp_path / "v", {"note": "untrained"})
+    again = MLPPolicy.load(tmp_path / "v" / "victim.npz")
+    for (w0, b0), (w1, b1) in zip(original.weights, again.weights, strict=True):
+        assert np.array_equal(w0, w1) and np.array_equal(b0, b1)
+    assert np.array_equal(original.log_std, again.log_std) and np.allclose(original.obs_mean, again.obs_mean)
+    g = make_game(game)
+    for spec in specs.values():  # both files load as victims
+        v = load_victim(spec, g)
+        assert np.allclose(v.act(obs[0].astype(np.float32)), original.action(obs[0]), atol=1e-5)
+
+
+def test_victims_without_a_trainable_policy_are_refused_by_name():
+    assert finetunable("builtin:sumo2d") == "mlp" and finetunable("sb3:x.zip") == "sb3"
+    for spec in ("py:mod:fn", "rule:idm", "zoo:sumo-humans:v1", "random"):
+        with pytest.raises(ArcsError, match="cannot be fine-tuned by arcs harden"):
+            finetunable(spec)
+
+
+def test_the_victims_seat_plays_the_opponents_by_their_weights():
+    names = []
+    mix = Mix(("zero", "random"), (lambda o: np.zeros(2, np.float32), lambda o: np.ones(2, np.float32)), (0.25, 0.75))
+    env = VictimSeatEnv(make_game("sumo2d"), mix, seed=3)
+    for _ in range(200):
+        env.reset()
+        names.append(env._name)
+    assert 0.65 < names.count("random") / 200 < 0.85
+    obs, _ = env.reset()
+    assert obs.shape == env.observation_space.shape
+    done, info = False, {}
+    while not done:
+        obs, r, done, _, info = env.step(env.action_space.sample())
+        assert np.isfinite(r)
+    assert info["outcome"] in ("attacker_win", "victim_win", "tie") and info["opponent"] in mix.names
+
+
+@pytest.mark.slow
+def test_harden_runs_a_round_resumes_and_reports(tmp_path, capsys):
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(TINY)
+    attack = tmp_path / "attack"
+    assert main(["attack", "--game", "pass2d", "--method", "baseline2", "--steps", "256", "--config", str(cfg),
+                 "--out", str(attack)]) == 0
+    out = tmp_path / "harden"
+    args = ["harden", "--game", "pass2d", "--attackers", str(attack), "--steps", "256", "--n-envs", "2",
+            "--eval-episodes", "6", "--rounds", "2", "--out", str(out)]
+    assert main(args) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert len(summary["rounds"]) == 2 and summary["final_victim"].startswith("npz:")
+    r1, r2 = summary["rounds"]
+    assert [row["kind"] for row in r1["rows"]] == ["reference", "reference", "old attacker", "new attacker"]
+    # round 2 hardens round 1's victim against both attackers found so far
+    assert r2["hardened"] != r1["hardened"] and sum(row["kind"] == "old attacker" for row in r2["rows"]) == 2
+    assert r1["reattack_method"] == "baseline2" and r1["reattack_steps"] == 256
+    reattack = json.loads((out / "round_1" / "reattack" / "config.json").read_text())
+    assert reattack["victim"] == r1["hardened"] and reattack["method"] == "baseline2"
+    report = (out / "report.md").read_text()
+    assert "## Round 2" in report and "old attacker" in report and (out / "curves_round_1.png").is_file()
+    # a finished victim phase is not redone; a lost evaluation is redone on --resume
+    stamp = (out / "round_1" / "victim" / "victim.zip").stat().st_mtime_ns
+    (out / "round_2" / "eval.json").unlink()
+    assert main(["harden", "--resume", "--out", str(out)]) == 0
+    assert (out / "round_1" / "victim" / "victim.zip").stat().st_mtime_ns == stamp
+    assert json.loads((out / "summary.json").read_text())["rounds"][1]["rows"] == r2["rows"]
+    with zipfile.ZipFile(out / "round_2" / "victim" / "victim.zip") as z:
+        assert "policy.pth" in z.namelist()
+    capsys.readouterr()
+    assert main(["harden", "--game", "pass2d", "--victim", "rule:idm", "--attackers", str(attack),
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "cannot be fine-tuned" in capsys.readouterr().err
