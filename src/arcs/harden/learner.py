@@ -69,24 +69,24 @@ def load_learner(spec: str, venv: VecEnv, ppo: HardenPPO, seed: int) -> tuple[PP
                         "arcs harden cannot fine-tune it")
     vecnorm = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=policy.obs_clip
                            if np.isfinite(policy.obs_clip) else 1e9, epsilon=policy.obs_eps or 1e-8, gamma=ppo.gamma)
-    vecnorm.obs_rms.mean = policy.obs_mean.copy()
-    vecnorm.obs_rms.var = policy.obs_var.copy()
-    vecnorm.obs_rms.count = PRIOR_COUNT
+    rms: Any = vecnorm.obs_rms  # a Box observation: one RunningMeanStd
+    rms.mean, rms.var, rms.count = policy.obs_mean.copy(), policy.obs_var.copy(), PRIOR_COUNT
     hidden = [int(w.shape[1]) for w, _ in policy.weights[:-1]]
     act = torch.nn.Tanh if policy.activation == "tanh" else torch.nn.ReLU
     model = PPO("MlpPolicy", vecnorm, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps,
                 batch_size=ppo.batch_size, n_epochs=ppo.n_epochs, gamma=ppo.gamma, clip_range=ppo.clip_range,
                 ent_coef=0.0, seed=seed, device="cpu", verbose=0,
                 policy_kwargs={"net_arch": {"pi": hidden, "vf": hidden}, "activation_fn": act})
-    linears = [m for m in model.policy.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
-    linears.append(model.policy.action_net)
+    net: Any = model.policy
+    linears: list[Any] = [m for m in net.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
+    linears.append(net.action_net)
     if len(linears) != len(policy.weights):  # pragma: no cover - the shapes come from the file
         raise ArcsError(f"victim {spec!r}: {len(policy.weights)} layers, the PPO actor has {len(linears)}")
     with torch.no_grad():
         for lin, (w, b) in zip(linears, policy.weights, strict=True):
             lin.weight.copy_(torch.as_tensor(w.T, dtype=torch.float32))
             lin.bias.copy_(torch.as_tensor(b, dtype=torch.float32))
-        model.policy.log_std.copy_(torch.as_tensor(policy.log_std, dtype=torch.float32))
+        net.log_std.copy_(torch.as_tensor(policy.log_std, dtype=torch.float32))
     return model, vecnorm
 
 
@@ -125,8 +125,8 @@ class CriticWarmup(BaseCallback):
         super().__init__()
         self.rollouts, self.seen = rollouts, 0
 
-    def _actor(self) -> list[torch.nn.Parameter]:
-        p = self.model.policy
+    def _actor(self) -> list[Any]:
+        p: Any = self.model.policy
         return [*p.mlp_extractor.policy_net.parameters(), *p.action_net.parameters(), p.log_std]
 
     def _set(self, trainable: bool) -> None:

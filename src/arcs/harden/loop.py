@@ -22,14 +22,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from arcs.attackers import resolve_attacker, scripted_names
 from arcs.config import AttackConfig
 from arcs.errors import ArcsError
 from arcs.evaluation import evaluate
 from arcs.harden.learner import CriticWarmup, HardenPPO, export_victim, finetunable, load_learner
 from arcs.harden.seat import Mix, VictimSeatEnv
+from arcs.runs.attacker_files import training_curve
 from arcs.runs.folder import RunFolder, read_json, write_json
 from arcs.train.attacker_env import EnvSpec
 
@@ -178,7 +177,9 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
                 vecnorm.save(str(folder / "ckpt_vecnormalize.pkl"))
                 write_json(ckpt, {"timesteps": int(self.num_timesteps)})
 
-    callbacks = [Save()] + ([CriticWarmup(settings.ppo.critic_warmup_rollouts)] if start == 0 else [])
+    callbacks: list[BaseCallback] = [Save()]
+    if start == 0:
+        callbacks.append(CriticWarmup(settings.ppo.critic_warmup_rollouts))
     remaining = max(settings.steps - start, 0)
     if remaining:
         model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=start == 0)
@@ -262,7 +263,7 @@ def run_harden(settings: HardenSettings, out: Path, resume: bool = False, say: A
             ev_path = rdir / "eval.json"
             if not ev_path.is_file():
                 write_json(ev_path, {"round": r, **_evaluate_round(settings, settings.victim, hardened, attackers, new),
-                                     "reattack_curve": _curve(Path(new)) if new else [],
+                                     "reattack_curve": training_curve(Path(new)) if new else [],
                                      "reattack_method": attack.method if attack else None,
                                      "reattack_steps": attack.steps if attack else None})
             rounds.append(read_json(ev_path))
@@ -280,14 +281,3 @@ def run_harden(settings: HardenSettings, out: Path, resume: bool = False, say: A
     write_harden_report(folder.path, summary, settings)
     folder.set_status("finished")
     return summary
-
-
-def _curve(run: Path) -> list[dict[str, float]]:
-    """The re-attack's training success against steps (its final attacker's training folder)."""
-    from arcs.runs.attacker_files import training_folder
-
-    folder = training_folder(run)
-    if not (folder / "metrics.jsonl").is_file() and (folder / "pre" / "metrics.jsonl").is_file():
-        folder = folder / "pre"  # a CS run: its pre-training (then plain and cs continue it)
-    rows = RunFolder(folder).metrics() if (folder / "metrics.jsonl").is_file() else []
-    return [{"timesteps": float(x["timesteps"]), "win_rate": float(x.get("win_rate", np.nan))} for x in rows]

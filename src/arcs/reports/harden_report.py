@@ -52,7 +52,7 @@ def _plot(out: Path, curves: list[tuple[str, list[dict[str, float]]]]) -> bool:
 def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) -> Path:
     """Per round: the table of success rates of every opponent against the original and the hardened
     victim (same episodes), what changed, and the learning curves of the attacks on each victim."""
-    from arcs.harden.loop import _curve
+    from arcs.runs.attacker_files import training_curve
 
     lines = [f"# arcs harden: {summary['victim']} on {summary['game']}", "",
              f"{len(summary['rounds'])} round(s); each fine-tunes the victim for {settings.steps} steps with PPO "
@@ -97,7 +97,7 @@ def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) ->
                 lines.append(f"- Steps the new attack needed to reach the old attacker's success ({target:.3f}) in "
                              "training: " + (f"{int(reached):,}." if reached is not None else
                                              f"not reached in its {int(curve[-1]['timesteps']) if curve else 0:,} steps."))
-        curves = [("attack on the original victim", _curve(Path(summary["attackers"][0])) if Path(
+        curves = [("attack on the original victim", training_curve(Path(summary["attackers"][0])) if Path(
             summary["attackers"][0]).is_dir() else []), (f"re-attack, round {rnd['round']}", rnd.get("reattack_curve") or [])]
         name = f"curves_round_{rnd['round']}.png"
         if _plot(folder / name, curves):

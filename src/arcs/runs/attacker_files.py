@@ -100,3 +100,15 @@ def _final_or_latest(run: Path) -> tuple[Path, Path | None]:
             return folder / str(info["model"]), (folder / str(vec)) if vec else None
     raise ArcsError(f"{run} has no attacker yet: no attacker.zip and no checkpoint (unfinished run? resume it "
                     f"with arcs attack --resume --out {run})")
+
+
+def training_curve(run: Path) -> list[dict[str, float]]:
+    """A run's training success against steps (``metrics.jsonl``; a CS run's pre-training, which its plain
+    and CS phases continue); [] when it has none."""
+    folder = training_folder(run)
+    if not (folder / "metrics.jsonl").is_file() and (folder / "pre" / "metrics.jsonl").is_file():
+        folder = folder / "pre"
+    if not (folder / "metrics.jsonl").is_file():
+        return []
+    return [{"timesteps": float(x["timesteps"]), "win_rate": float(x.get("win_rate", float("nan")))}
+            for x in RunFolder(folder).metrics()]
