@@ -17,7 +17,7 @@ def _mix(text: str) -> dict[str, float]:
         try:
             out[key.strip()] = float(value)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"bad mix entry {part!r}: give NAME=WEIGHT, e.g. attackers=0.5") from None
+            raise argparse.ArgumentTypeError(f"bad mix entry {part!r}: give NAME=WEIGHT, e.g. attackers=0.7") from None
         if not sep:
             raise argparse.ArgumentTypeError(f"bad mix entry {part!r}: give NAME=WEIGHT")
     return out
@@ -31,10 +31,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                                     "default: the game's own")
     h.add_argument("--attackers", help="comma-separated run folders or attacker zips of the attacks found "
                                        "(required unless --resume)")
-    h.add_argument("--steps", type=positive, help="victim fine-tuning steps per round (default 300000)")
+    h.add_argument("--steps", type=positive, help="victim fine-tuning steps per round (default 400000)")
     h.add_argument("--seed", type=int, default=0)
     h.add_argument("--rounds", type=positive, default=1, help="attack, harden, attack again: K rounds (default 1)")
-    h.add_argument("--mix", type=_mix, help="opponent weights, e.g. attackers=0.5,zero=0.1,random=0.1,scripted=0.3 "
+    h.add_argument("--mix", type=_mix, help="opponent weights, e.g. attackers=0.7,zero=0.1,random=0.1,scripted=0.1 "
                                             "(the default)")
     h.add_argument("--reattack", default="same",
                    help="the attack run on each hardened victim: same (the first attacker run's method, config and "
@@ -68,7 +68,7 @@ def _run(args: argparse.Namespace) -> int:
         if args.steps is not None and args.steps < ppo.n_steps * args.n_envs:
             ppo = HardenPPO(n_steps=max(16, args.steps // args.n_envs), batch_size=max(16, args.steps // args.n_envs))
         settings = HardenSettings(game, victim, [a.strip() for a in args.attackers.split(",") if a.strip()],
-                                  args.steps or 300_000, seed=args.seed, rounds=args.rounds,
+                                  args.steps or 400_000, seed=args.seed, rounds=args.rounds,
                                   mix=args.mix if args.mix is not None else dict(DEFAULT_MIX),
                                   reattack=None if args.reattack == "none" else args.reattack,
                                   reattack_steps=args.reattack_steps, eval_episodes=args.eval_episodes,

@@ -32,7 +32,9 @@ from arcs.runs.attacker_files import training_curve
 from arcs.runs.folder import RunFolder, read_json, write_json
 from arcs.train.attacker_env import EnvSpec
 
-DEFAULT_MIX = {"attackers": 0.5, "zero": 0.1, "random": 0.1, "scripted": 0.3}
+# chosen on pass2d seed 0 (docs/results.md#hardening-the-victim-issue-29): 0.5 / 0.1 / 0.1 / 0.3 for 200k steps cut the
+# old attacker by 30%, this mix for 400k steps by 100%
+DEFAULT_MIX = {"attackers": 0.7, "zero": 0.1, "random": 0.1, "scripted": 0.1}
 
 
 @dataclass
