@@ -105,3 +105,20 @@ def test_harden_runs_a_round_resumes_and_reports(tmp_path, capsys):
     assert main(["harden", "--game", "pass2d", "--victim", "rule:idm", "--attackers", str(attack),
                  "--out", str(tmp_path / "x")]) == 2
     assert "cannot be fine-tuned" in capsys.readouterr().err
+
+
+def test_bad_input_is_refused_before_a_run_folder_exists(tmp_path, capsys):
+    cases = [(["--attackers", str(tmp_path / "missing")], "does not exist"),
+             (["--attackers", "zero"], "--reattack same needs the first attacker to be a run folder"),
+             (["--attackers", "zero", "--mix", "foo=1"], "unknown mix entry 'foo'"),
+             (["--attackers", "zero", "--mix", "attackers"], "NAME=WEIGHT")]
+    for k, (extra, message) in enumerate(cases):
+        out = tmp_path / f"run{k}"
+        code = main(["harden", "--game", "pass2d", *extra, "--out", str(out)]) if "--mix" not in extra or \
+            "=" in extra[-1] else None
+        if code is None:  # argparse refuses a malformed --mix itself
+            with pytest.raises(SystemExit):
+                main(["harden", "--game", "pass2d", *extra, "--out", str(out)])
+        else:
+            assert code == 2
+        assert message in capsys.readouterr().err and not out.exists()

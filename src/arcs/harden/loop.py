@@ -60,6 +60,9 @@ class HardenSettings:
         finetunable(self.victim)
         if not self.attackers:
             raise ArcsError("arcs harden needs --attackers: the run folders (or attacker zips) of the attacks found")
+        for a in self.attackers:
+            if a not in ("zero", "random") and not a.startswith("scripted:") and not Path(a).exists():
+                raise ArcsError(f"attacker {a} does not exist: give run folders of `arcs attack` or attacker zips")
         for key in self.mix:
             if key not in DEFAULT_MIX:
                 raise ArcsError(f"unknown mix entry {key!r}; entries: {', '.join(DEFAULT_MIX)}")
@@ -239,11 +242,12 @@ def run_harden(settings: HardenSettings, out: Path, resume: bool = False, say: A
     if resume:
         folder = RunFolder.open(out)
         settings = HardenSettings.from_dict(dict(folder.config()))
+        attack = _attack_config(settings)
         folder.set_status("running", resumed=True)
     else:
         settings.validate()
+        attack = _attack_config(settings)  # before the run folder exists: a bad --reattack leaves nothing behind
         folder = RunFolder.create(out, settings.to_dict())
-    attack = _attack_config(settings)
     victim, attackers = settings.victim, [str(Path(a).resolve()) if Path(a).exists() else a
                                           for a in settings.attackers]
     rounds = []
