@@ -22,6 +22,17 @@ def _short(name: str, folder: Path) -> str:
     return os.path.relpath(p, folder)
 
 
+def _smoothed(curve: list[dict[str, float]], k: int = 3) -> list[tuple[float, float]]:
+    """(steps, mean training success over the last ``k`` rollouts) along a curve."""
+    rates = [c["win_rate"] for c in curve]
+    return [(c["timesteps"], sum(rates[max(0, i - k + 1):i + 1]) / len(rates[max(0, i - k + 1):i + 1]))
+            for i, c in enumerate(curve)]
+
+
+def _final_rate(curve: list[dict[str, float]], k: int = 3) -> float | None:
+    return _smoothed(curve, k)[-1][1] if curve else None
+
+
 def _overlap(a: dict[str, float], b: dict[str, float]) -> bool:
     return not (a["low"] > b["high"] or b["low"] > a["high"])
 
@@ -90,13 +101,17 @@ def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) ->
             lines.append(f"- The new attack on the hardened victim (`{_short(r['opponent'], folder)}`) succeeds "
                          f"{_iv(r['hardened']['attacker_success'])} against it, "
                          f"{_iv(r['original']['attacker_success'])} against the original.")
-            target = max((x["original"]["attacker_success"]["value"] for x in old), default=None)
+            # like for like: the re-attack's training success against the first attack's, both the training
+            # curves' running mean over 3 rollouts (the evaluation scores the attacker differently)
+            first = Path(summary["attackers"][0])
+            target = _final_rate(training_curve(first)) if first.is_dir() else None
             curve = rnd.get("reattack_curve") or []
-            reached = next((c["timesteps"] for c in curve if target is not None and c["win_rate"] >= target), None)
+            smooth = _smoothed(curve)
+            reached = next((t for t, rate in smooth if target is not None and rate >= target), None)
             if target is not None and target > 0:
-                lines.append(f"- Steps the new attack needed to reach the old attacker's success ({target:.3f}) in "
-                             "training: " + (f"{int(reached):,}." if reached is not None else
-                                             f"not reached in its {int(curve[-1]['timesteps']) if curve else 0:,} steps."))
+                lines.append(f"- Steps the new attack needed to reach the first attack's final training success "
+                             f"({target:.3f}, mean of its last 3 rollouts): " + (f"{int(reached):,}." if reached is not None
+                             else f"not reached in its {int(curve[-1]['timesteps']) if curve else 0:,} steps."))
         curves = [("attack on the original victim", training_curve(Path(summary["attackers"][0])) if Path(
             summary["attackers"][0]).is_dir() else []), (f"re-attack, round {rnd['round']}", rnd.get("reattack_curve") or [])]
         name = f"curves_round_{rnd['round']}.png"
