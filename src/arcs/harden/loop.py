@@ -109,7 +109,9 @@ def _opponents(settings: HardenSettings, attackers: list[str], game: Any, seed: 
     mix = {**{k: 0.0 for k in DEFAULT_MIX}, **settings.mix}
     for k, a in enumerate(attackers):
         names.append(f"attacker {k}: {a}")
-        fns.append(resolve_attacker(a, game, deterministic=False, seed=seed + k).single)
+        # each attacker plays as its attack is scored (greedy unless its run says eval_deterministic: false):
+        # the victim is hardened against the threat the report measures
+        fns.append(resolve_attacker(a, game, deterministic=_deterministic(a), seed=seed + k).single)
         weights.append(mix["attackers"] / len(attackers))
     for ref in ("zero", "random"):
         names.append(ref)
