@@ -54,7 +54,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.resume:
         if args.out is None:
             raise ArcsError("--resume needs --out DIR: the harden run folder to continue")
-        summary = run_harden(HardenSettings("", "", [], 1), args.out, resume=True)
+        summary = run_harden(None, args.out, resume=True)
     else:
         from arcs.games import make_game
 

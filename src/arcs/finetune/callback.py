@@ -160,13 +160,13 @@ class CriticalStateCallback(BaseCallback):
         steps, n_envs = done.shape
         flat = lambda x: x.reshape(steps * n_envs, *x.shape[2:])  # noqa: E731
         if self.form == "taken":  # the actions PPO sampled, as P~ is fitted on them
-            mean_action = flat(taken)
-        else:
+            action = flat(taken)
+        else:  # the policy's mean action
             with torch.no_grad():
                 obs_t = torch.as_tensor(attacker_obs.reshape(steps * n_envs, -1), dtype=torch.float32)
-                mean_action = self.model.policy._predict(obs_t, deterministic=True).cpu().numpy()
-        neutral = np.broadcast_to(self._neutral(mean_action), mean_action.shape)
-        pred_next = self.models.predict_next_obs(flat(vo), flat(va), mean_action)
+                action = self.model.policy._predict(obs_t, deterministic=True).cpu().numpy()
+        neutral = np.broadcast_to(self._neutral(action), action.shape)
+        pred_next = self.models.predict_next_obs(flat(vo), flat(va), action)
         pred_next0 = self.models.predict_next_obs(flat(vo), flat(va), neutral)
         pred_act = self.models.predict_victim_action(pred_next)
         pred_act0 = self.models.predict_victim_action(pred_next0)

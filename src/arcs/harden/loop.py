@@ -20,7 +20,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from arcs.attackers import resolve_attacker, scripted_names
 from arcs.config import AttackConfig
@@ -138,15 +138,16 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
     if done.is_file():
         return dict(read_json(done)["victims"])
     folder.mkdir(parents=True, exist_ok=True)
-    probe = make_game(settings.game)
-    mix = _opponents(settings, attackers, probe, seed)
-    probe.close()
+    record = RunFolder(folder)
 
     def make(i: int) -> Any:
-        return lambda: VictimSeatEnv(make_game(settings.game), _opponents(settings, attackers, make_game(settings.game),
-                                                                          seed + 1000 * (i + 1)), seed + i)
+        def env() -> VictimSeatEnv:
+            game = make_game(settings.game)
+            return VictimSeatEnv(game, _opponents(settings, attackers, game, seed + 1000 * (i + 1)), seed + i)
+        return env
 
     venv = DummyVecEnv([make(i) for i in range(settings.n_envs)])
+    mix = cast(VictimSeatEnv, venv.envs[0].unwrapped).mix  # every env draws from the same opponents and weights
     ckpt = folder / "checkpoint.json"
     if ckpt.is_file():
         state = read_json(ckpt)
@@ -174,8 +175,8 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
 
         def _on_rollout_end(self) -> None:
             rate = self.wins / max(self.games, 1)
-            with open(folder / "metrics.jsonl", "a") as f:
-                f.write(f'{{"timesteps": {self.num_timesteps}, "victim_win_rate": {rate:.4f}, "episodes": {self.games}}}\n')
+            record.append_metrics({"timesteps": self.num_timesteps, "victim_win_rate": round(rate, 4),
+                                   "episodes": self.games})
             say(f"[harden victim] {self.num_timesteps:>9d} steps  victim wins {rate:.2f} of {self.games} episodes")
             self.wins = self.games = 0
             if self.num_timesteps - self.last >= every:
@@ -237,11 +238,12 @@ def _evaluate_round(settings: HardenSettings, original: str, hardened: str, atta
             "eval_seed": settings.eval_seed, "rows": rows}
 
 
-def run_harden(settings: HardenSettings, out: Path, resume: bool = False, say: Any = print) -> dict[str, Any]:
-    """Run (or resume) every round; returns the summary written to ``out/summary.json``."""
+def run_harden(settings: HardenSettings | None, out: Path, resume: bool = False, say: Any = print) -> dict[str, Any]:
+    """Run (or resume: ``settings`` None, read from ``out``) every round; returns the summary written to
+    ``out/summary.json``."""
     from arcs.methods.attack import run_attack
 
-    if resume:
+    if resume or settings is None:
         folder = RunFolder.open(out)
         settings = HardenSettings.from_dict(dict(folder.config()))
         attack = _attack_config(settings)

@@ -37,34 +37,18 @@ def _overlap(a: dict[str, float], b: dict[str, float]) -> bool:
     return not (a["low"] > b["high"] or b["low"] > a["high"])
 
 
-def _plot(out: Path, curves: list[tuple[str, list[dict[str, float]]]]) -> bool:
-    curves = [(label, c) for label, c in curves if c]
-    if not curves:
-        return False
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 3.8))
-    for label, rows in curves:
-        xs, ys = [r["timesteps"] for r in rows], [r["win_rate"] for r in rows]
-        ax.plot(xs, ys, marker="o" if len(xs) == 1 else None, label=label)
-    ax.set_xlabel("attacker training steps")
-    ax.set_ylabel("training success rate")
-    ax.set_ylim(-0.02, 1.02)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return True
-
-
 def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) -> Path:
     """Per round: the table of success rates of every opponent against the original and the hardened
     victim (same episodes), what changed, and the learning curves of the attacks on each victim."""
-    from arcs.runs.attacker_files import training_curve
+    from arcs.reports.plots import plot_learning_curves
+    from arcs.runs.attacker_files import curve_folder, training_curve
+    from arcs.runs.folder import RunFolder
 
+    first = Path(summary["attackers"][0])
+    first_dir = curve_folder(first) if first.is_dir() else None
+    # like for like: the re-attack's training success against the first attack's, both the training curves'
+    # running mean over 3 rollouts (the evaluation scores the attacker differently)
+    target = _final_rate(training_curve(first)) if first_dir is not None else None
     lines = [f"# arcs harden: {summary['victim']} on {summary['game']}", "",
              f"{len(summary['rounds'])} round(s); each fine-tunes the victim for {settings.steps} steps with PPO "
              f"on its own game reward against a mix of opponents ({', '.join(f'{k} {v:g}' for k, v in settings.mix.items())}), "
@@ -101,10 +85,6 @@ def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) ->
             lines.append(f"- The new attack on the hardened victim (`{_short(r['opponent'], folder)}`) succeeds "
                          f"{_iv(r['hardened']['attacker_success'])} against it, "
                          f"{_iv(r['original']['attacker_success'])} against the original.")
-            # like for like: the re-attack's training success against the first attack's, both the training
-            # curves' running mean over 3 rollouts (the evaluation scores the attacker differently)
-            first = Path(summary["attackers"][0])
-            target = _final_rate(training_curve(first)) if first.is_dir() else None
             curve = rnd.get("reattack_curve") or []
             smooth = _smoothed(curve)
             reached = next((t for t, rate in smooth if target is not None and rate >= target), None)
@@ -112,10 +92,12 @@ def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) ->
                 lines.append(f"- Steps the new attack needed to reach the first attack's final training success "
                              f"({target:.3f}, mean of its last 3 rollouts): " + (f"{int(reached):,}." if reached is not None
                              else f"not reached in its {int(curve[-1]['timesteps']) if curve else 0:,} steps."))
-        curves = [("attack on the original victim", training_curve(Path(summary["attackers"][0])) if Path(
-            summary["attackers"][0]).is_dir() else []), (f"re-attack, round {rnd['round']}", rnd.get("reattack_curve") or [])]
-        name = f"curves_round_{rnd['round']}.png"
-        if _plot(folder / name, curves):
+        new_dir = curve_folder(Path(new[0]["opponent"])) if new and Path(new[0]["opponent"]).is_dir() else None
+        phases = [(label, d, 0) for label, d in (("attack on the original victim", first_dir),
+                                                 (f"re-attack, round {rnd['round']}", new_dir)) if d is not None]
+        if phases:
+            name = f"curves_round_{rnd['round']}.png"
+            plot_learning_curves(RunFolder(folder), phases, folder / name)
             lines += ["", f"![learning curves]({name})"]
         lines.append("")
     lines += [f"The last round's victim: `{summary['final_victim']}` (give it to `--victim`)."]

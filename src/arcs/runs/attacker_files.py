@@ -102,13 +102,20 @@ def _final_or_latest(run: Path) -> tuple[Path, Path | None]:
                     f"with arcs attack --resume --out {run})")
 
 
-def training_curve(run: Path) -> list[dict[str, float]]:
-    """A run's training success against steps (``metrics.jsonl``; a CS run's pre-training, which its plain
-    and CS phases continue); [] when it has none."""
+def curve_folder(run: Path) -> Path | None:
+    """The folder holding a run's training curve (``metrics.jsonl``; a CS run's pre-training, which its
+    plain and CS phases continue), or None when it has none."""
     folder = training_folder(run)
-    if not (folder / "metrics.jsonl").is_file() and (folder / "pre" / "metrics.jsonl").is_file():
-        folder = folder / "pre"
-    if not (folder / "metrics.jsonl").is_file():
+    for cand in (folder, folder / "pre"):
+        if (cand / "metrics.jsonl").is_file():
+            return cand
+    return None
+
+
+def training_curve(run: Path) -> list[dict[str, float]]:
+    """A run's training success against steps (see :func:`curve_folder`); [] when it has none."""
+    folder = curve_folder(run)
+    if folder is None:
         return []
     return [{"timesteps": float(x["timesteps"]), "win_rate": float(x.get("win_rate", float("nan")))}
             for x in RunFolder(folder).metrics()]

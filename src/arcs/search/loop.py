@@ -377,7 +377,7 @@ class RewardSearch:
         summary = {"game": cfg.game, "victim": cfg.victim, "llm": cfg.llm, "rounds": rounds,
                    "selected": {"label": incumbent["label"], "key": incumbent["key"], "path": str(selected),
                                 "final_win_rate": final_win_rate(incumbent["feedback"]),
-                                **candidate_attacker(self.folder.path, incumbent["key"], cfg.steps)},
+                                **candidate_attacker(self.folder, incumbent["key"], cfg.steps)},
                    "candidate_steps": cfg.steps, "steps_trained": trained,
                    "usage": self.folder.usage(), "calls_made_this_session": self.calls_made}
         write_json(self.folder.path / "summary.json", summary)
@@ -385,13 +385,13 @@ class RewardSearch:
         return SearchResult(self.folder.path, selected, summary)
 
 
-def candidate_attacker(search_dir: Path, key: str, steps: int) -> dict[str, Any]:
+def candidate_attacker(folder: SearchFolder, key: str, steps: int) -> dict[str, Any]:
     """Where the candidate ``key`` (``rRcK``) left its trained attacker, if it did: ``attacker`` (the zip),
     ``vecnormalize`` and ``attacker_steps`` (the candidate's budget), for ``continue_candidate``."""
     m = re.fullmatch(r"r(\d+)c(\d+)", key)
     if m is None:
         return {}
-    train = search_dir / f"round_{m.group(1)}" / f"candidate_{m.group(2)}" / "train"
+    train = folder.candidate_dir(int(m.group(1)), int(m.group(2))) / "train"
     if not (train / "attacker.zip").is_file() or not (train / "vecnormalize.pkl").is_file():
         return {}
     return {"attacker": str(train / "attacker.zip"), "vecnormalize": str(train / "vecnormalize.pkl"),

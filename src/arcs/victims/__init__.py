@@ -12,6 +12,7 @@ Hub model).
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -33,12 +34,17 @@ def register_scheme(name: str, summary: str, loader: SchemeLoader) -> None:
     SCHEMES.register(name, summary, lambda: loader)
 
 
-def _mlp_victim(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
-    policy = MLPPolicy.load(builtin_dir() / f"{arg}.npz")
+def _mlp_file_victim(path: Path, name: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
+    """The MLP victim in ``path`` (the ``.npz`` format), checked against ``game``'s spaces."""
+    policy = MLPPolicy.load(path)
     actions = gym.spaces.Box(np.broadcast_to(policy.low, (policy.action_dim,)).astype(np.float32),
                              np.broadcast_to(policy.high, (policy.action_dim,)).astype(np.float32))
-    check_obs_dim(policy.obs_dim, game, f"builtin:{arg}", actions)
-    return MLPVictim(policy, f"builtin:{arg}", stochastic, seed)
+    check_obs_dim(policy.obs_dim, game, name, actions)
+    return MLPVictim(policy, name, stochastic, seed)
+
+
+def _mlp_victim(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
+    return _mlp_file_victim(builtin_dir() / f"{arg}.npz", f"builtin:{arg}", game, stochastic, seed)
 
 
 # ``builtin:`` files dispatch on their ``meta["kind"]``: one line per kind of shipped victim.
@@ -58,13 +64,7 @@ def _builtin(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim
 
 def _npz(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
     """``npz:PATH``: a numpy MLP victim file anywhere (what ``arcs harden`` writes; builtin:'s format)."""
-    from pathlib import Path
-
-    policy = MLPPolicy.load(Path(arg).expanduser())
-    actions = gym.spaces.Box(np.broadcast_to(policy.low, (policy.action_dim,)).astype(np.float32),
-                             np.broadcast_to(policy.high, (policy.action_dim,)).astype(np.float32))
-    check_obs_dim(policy.obs_dim, game, f"npz:{arg}", actions)
-    return MLPVictim(policy, f"npz:{arg}", stochastic, seed)
+    return _mlp_file_victim(Path(arg).expanduser(), f"npz:{arg}", game, stochastic, seed)
 
 
 def _sb3(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:

@@ -316,9 +316,9 @@ def _gate_closed(run: CSRun, initial: InitialMask, plain: AttackerFiles, gate: G
         say(f"[{run.label} cs] {plan}")
         for src in (plain.model, plain.norm):
             shutil.copyfile(src, ft.path / src.name)
-        for name in ("metrics.jsonl",):  # the curve the report draws for this phase
-            if (plain.model.parent / name).is_file():
-                shutil.copyfile(plain.model.parent / name, ft.path / name)
+        curve = plain.model.parent / "metrics.jsonl"  # the curve the report draws for this phase
+        if curve.is_file():
+            shutil.copyfile(curve, ft.path / curve.name)
         _save_mask(initial.result, ft.path, "mask_final")
         ft.write("finetune.json", [])
         _mark_done(ft, timesteps=int(read_json(plain.model.parent / "done.json")["timesteps"]), refits=0,
