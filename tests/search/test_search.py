@@ -171,3 +171,39 @@ def test_a_choice_between_overlapping_candidates_is_reported_as_a_tie():
     assert [c["label"] for c in sep["candidates"]] == ["a", "b"]  # the failed one has no interval
     apart = separation([view("a", [0.6, 0.7, 0.65]), view("b", [0.0, 0.01, 0.0])], 0, "evaluator")
     assert not apart["tie"] and "clear of the others" in apart["summary"]
+
+
+def _policy_weights(path) -> bytes:
+    import zipfile
+
+    with zipfile.ZipFile(path) as z:
+        return z.read("policy.pth")
+
+
+@pytest.mark.slow
+def test_a_chain_search_continues_the_incumbents_attacker(tmp_path, tiny_ppo):
+    """With ``chain``, round 2's candidates start from round 1's chosen attacker: their result says so,
+    their lineage counts both rounds, and the selected attacker carries every step behind it."""
+    out = tmp_path / "chain"
+    cfg = SearchConfig(game="sumo2d", rounds=2, candidates=2, steps=512, workers=1, seed=5, chain=True,
+                       ppo=tiny_ppo)
+    res = run_search(cfg, out, log=None)
+    best1 = json.loads((out / "round_1" / "evaluation.json").read_text())["best"]["key"]
+    r1 = {k: json.loads((out / "round_1" / f"candidate_{k}" / "result.json").read_text()) for k in (0, 1)}
+    assert all("continued" not in r for r in r1.values())  # round 1: fresh attackers
+    m = re.fullmatch(r"r1c(\d)", best1)
+    assert m is not None
+    incumbent_zip = out / "round_1" / f"candidate_{m.group(1)}" / "train" / "attacker.zip"
+    for k in (0, 1):
+        r2 = json.loads((out / "round_2" / f"candidate_{k}" / "result.json").read_text())
+        assert r2["status"] == "ok" and r2["continued"] == {"attacker": str(incumbent_zip), "lineage_steps": 1024}
+        trained = out / "round_2" / f"candidate_{k}" / "train" / "attacker.zip"
+        assert _policy_weights(trained) != _policy_weights(incumbent_zip)  # trained on from it
+    sel = res.summary["selected"]
+    assert res.summary["chain"] is True and res.summary["steps_trained"] == 4 * 512
+    assert sel["attacker_steps"] == (1024 if sel["key"].startswith("r2") else 512)
+    # without chain every candidate starts fresh
+    plain = run_search(SearchConfig(game="sumo2d", rounds=2, candidates=1, steps=512, workers=1, seed=5,
+                                    ppo=tiny_ppo), tmp_path / "plain", log=None)
+    r2 = json.loads((tmp_path / "plain" / "round_2" / "candidate_0" / "result.json").read_text())
+    assert "continued" not in r2 and plain.summary["chain"] is False

@@ -24,6 +24,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     s.add_argument("--executor", choices=["local", "ray"], help="local process pool (default) or Ray")
     s.add_argument("--ray-address", help="Ray cluster to connect to (default: start a local instance)")
     s.add_argument("--resume", action="store_true", help="continue the search in --out where it stopped")
+    s.add_argument("--chain", action="store_true", default=None,
+                   help="each round's candidates continue the incumbent's attacker instead of fresh ones")
     s.add_argument("--config", type=Path, help="YAML/JSON file of search settings (flags override it)")
     s.add_argument("--base-url", help="OpenAI-compatible server URL (default: OPENAI_BASE_URL or OpenAI)")
     add_ppo_flags(s, only=("n_envs", "n_steps", "batch_size"), help_prefix="PPO ", group=None)
@@ -41,7 +43,7 @@ def build_config(args: argparse.Namespace) -> Any:
 
     cfg = SearchConfig.from_dict(load_config_file(args.config)) if args.config else SearchConfig()
     for flag in ("game", "victim", "llm", "rounds", "candidates", "steps", "seed", "workers", "executor",
-                 "ray_address"):
+                 "ray_address", "chain"):
         val = getattr(args, flag, None)
         if val is not None:
             setattr(cfg, flag, val)

@@ -27,7 +27,7 @@ def search_config(cfg: AttackConfig, settings: SearchSettings) -> SearchConfig:
     assert s.search_steps is not None
     return SearchConfig(game=cfg.game, victim=cfg.victim, game_kwargs=dict(cfg.game_kwargs), llm=s.llm, rounds=s.rounds, candidates=s.candidates,
                         steps=s.search_steps, seed=cfg.seed, workers=s.workers, executor=s.executor,
-                        ray_address=s.ray_address, victim_stochastic=cfg.victim_stochastic, ppo=cfg.ppo,
+                        ray_address=s.ray_address, chain=s.chain, victim_stochastic=cfg.victim_stochastic, ppo=cfg.ppo,
                         llm_settings=llm_settings)
 
 

@@ -69,6 +69,8 @@ class SearchSettings(MethodSettings):
     # the final training (AR's, arcs' pre-training) continues the selected candidate's attacker, already
     # trained search_steps on that reward, instead of a fresh one; every step is counted in eval.json
     continue_candidate: bool = False
+    # each round's candidates continue the incumbent's attacker (arcs.search.config.SearchConfig.chain)
+    chain: bool = False
 
     def resolve(self, cfg: AttackConfig) -> Self:
         out = dataclasses.replace(self)

@@ -22,6 +22,9 @@ class SearchConfig:
     rounds: int = 4  # N_reward
     candidates: int = 4  # N_cand
     steps: int = 200_000  # training budget of each candidate
+    # each round's candidates continue the incumbent's trained attacker instead of fresh ones (the paper
+    # trains one policy through the reward iterations): round r's candidates have r x steps behind them
+    chain: bool = False
     seed: int = 0
     checkpoints: int = 10  # feedback checkpoints per candidate
     max_regenerations: int = 2  # extra generation calls for a candidate whose answer is refused

@@ -5,7 +5,8 @@ For each of ``rounds`` rounds: the generator writes ``candidates`` rewards
 best reward with its feedback and the errors of the previous round's failed
 candidates); each answer is parsed and validated (a refused answer is sent
 back with its error, up to ``max_regenerations`` times); the accepted ones
-train fresh attackers in parallel; the evaluator sees the round's candidates
+train attackers in parallel (fresh ones, or with ``chain`` each a copy of the
+incumbent's attacker continued on the candidate's reward); the evaluator sees the round's candidates
 plus the incumbent and names the best (unusable answer: the highest final win
 rate decides, recorded as a fallback).  The final incumbent is saved as
 ``selected_reward.py``.
@@ -209,7 +210,18 @@ class RewardSearch:
         return _Candidate(rnd, k, key, label, code, error)
 
     # -- training ----------------------------------------------------------------------------------
-    def _train(self, cands: list[_Candidate]) -> None:
+    def _chain_from(self, incumbent: dict[str, Any] | None) -> tuple[tuple[str, str] | None, int]:
+        """With ``chain``: the incumbent's attacker that this round's candidates continue, and its steps."""
+        if not self.cfg.chain or incumbent is None:
+            return None, 0
+        saved = candidate_attacker(self.folder, incumbent["key"], self.cfg.steps)
+        if not saved:
+            self.log(f"  chain: {incumbent['label']} left no attacker; this round's candidates start fresh")
+            return None, 0
+        return (saved["attacker"], saved["vecnormalize"]), int(saved["attacker_steps"])
+
+    def _train(self, cands: list[_Candidate], incumbent: dict[str, Any] | None = None) -> None:
+        init_from, lineage = self._chain_from(incumbent)
         jobs = []
         for c in cands:
             cdir = self.folder.candidate_dir(c.rnd, c.k)
@@ -226,10 +238,13 @@ class RewardSearch:
                                          self.cfg.seed + 100 * c.rnd + c.k, str(cdir), self.cfg.checkpoints,
                                          self.cfg.call_timeout_s, self.cfg.candidate_memory_mb,
                                          self.cfg.candidate_timeout_s,
-                                         self.cfg.unsafe_in_process or in_process_allowed())))
+                                         self.cfg.unsafe_in_process or in_process_allowed(),
+                                         init_from, lineage)))
         if jobs:
             self.log(f"  training {len(jobs)} candidate(s) for {self.cfg.steps} steps each "
-                     f"({self.executor.name}, {self.cfg.workers} worker(s))")
+                     f"({self.executor.name}, {self.cfg.workers} worker(s))"
+                     + (f", each continuing {incumbent['label']}'s attacker ({lineage} steps)"
+                        if init_from and incumbent else ""))
             by_key = {j.key: c for c, j in jobs}
             logged: set[str] = set()
 
@@ -335,7 +350,7 @@ class RewardSearch:
                 best_view = (CandidateView(incumbent["label"], incumbent["code"], incumbent["feedback"])
                              if incumbent else None)
                 cands = [self._generate(rnd, k, best_view, failures) for k in range(cfg.candidates)]
-                self._train(cands)
+                self._train(cands, incumbent)
                 ev = self._evaluate(rnd, cands, incumbent)
                 incumbent = ev["best"]
                 failures = [c.view() for c in cands if c.view().error][:MAX_FAILURES_SHOWN]
@@ -378,7 +393,7 @@ class RewardSearch:
                    "selected": {"label": incumbent["label"], "key": incumbent["key"], "path": str(selected),
                                 "final_win_rate": final_win_rate(incumbent["feedback"]),
                                 **candidate_attacker(self.folder, incumbent["key"], cfg.steps)},
-                   "candidate_steps": cfg.steps, "steps_trained": trained,
+                   "candidate_steps": cfg.steps, "chain": cfg.chain, "steps_trained": trained,
                    "usage": self.folder.usage(), "calls_made_this_session": self.calls_made}
         write_json(self.folder.path / "summary.json", summary)
         self._status("finished")
@@ -387,15 +402,19 @@ class RewardSearch:
 
 def candidate_attacker(folder: SearchFolder, key: str, steps: int) -> dict[str, Any]:
     """Where the candidate ``key`` (``rRcK``) left its trained attacker, if it did: ``attacker`` (the zip),
-    ``vecnormalize`` and ``attacker_steps`` (the candidate's budget), for ``continue_candidate``."""
+    ``vecnormalize`` and ``attacker_steps`` (every step behind it: the candidate's budget, plus, in a
+    ``chain`` search, the attackers it continued), for ``chain`` and ``continue_candidate``."""
     m = re.fullmatch(r"r(\d+)c(\d+)", key)
     if m is None:
         return {}
-    train = folder.candidate_dir(int(m.group(1)), int(m.group(2))) / "train"
+    cdir = folder.candidate_dir(int(m.group(1)), int(m.group(2)))
+    train = cdir / "train"
     if not (train / "attacker.zip").is_file() or not (train / "vecnormalize.pkl").is_file():
         return {}
+    result = folder.read(cdir / "result.json") or {}
+    lineage = (result.get("continued") or {}).get("lineage_steps", steps)
     return {"attacker": str(train / "attacker.zip"), "vecnormalize": str(train / "vecnormalize.pkl"),
-            "attacker_steps": steps}
+            "attacker_steps": int(lineage)}
 
 
 def separation(views: list[CandidateView], chosen: int | None, decided_by: str) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""Train one candidate reward: a fresh attacker for a fixed budget, in its own process.
+"""Train one candidate reward for a fixed budget, in its own process: a fresh attacker, or (``chain``)
+the incumbent's attacker continued on the candidate's reward.
 
 The candidate's final attacker is kept (``train/attacker.zip``, ``train/vecnormalize.pkl``): with
 ``continue_candidate`` the final training starts from the selected candidate's.
@@ -39,6 +40,8 @@ class CandidateJob:
     memory_mb: int = 0
     time_limit_s: float | None = None  # the candidate's wall-clock budget (it fails past it)
     unsafe_in_process: bool = False  # --unsafe-in-process: generated code without the OS sandbox
+    init_from: tuple[str, str] | None = None  # (model zip, vecnormalize) it continues; None: a fresh attacker
+    lineage_steps: int = 0  # steps the attacker it continues was trained (on earlier candidates' rewards)
 
     @property
     def result_path(self) -> Path:
@@ -106,7 +109,8 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
                         reward_factory=resolve(job.spec.reward, job.spec.game, job.spec.victim,
                                                game_kwargs=job.spec.game_kwargs, label=job.label,
                                                call_timeout_s=job.call_timeout_s, validated=True),
-                        tb_name="candidate")
+                        tb_name="candidate",
+                        init_from=(Path(job.init_from[0]), Path(job.init_from[1])) if job.init_from else None)
         timesteps = res.timesteps
         save_attacker(res, train_dir)  # the final training can continue the selected candidate's attacker
         run.set_status("finished")
@@ -132,5 +136,7 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
     result = {"key": job.key, "label": job.label, "status": status, "error": error,
               "feedback": checkpoints(rows, job.n_checkpoints, job.steps), "metrics": rows,
               "timesteps": timesteps, "wall_s": round(time.time() - t0, 2)}
+    if job.init_from:
+        result["continued"] = {"attacker": job.init_from[0], "lineage_steps": job.lineage_steps + timesteps}
     write_json(job.result_path, result)
     return result
