@@ -75,11 +75,9 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
         zero = attacker_function(None, None, space)
         return Attacker("zero", zero, _batched(zero))
     if text == "random":
-        rng = np.random.default_rng(seed)
+        from arcs.train.policies import SampledAttacker
 
-        def rand(obs: np.ndarray) -> np.ndarray:
-            return sample_uniform(space, rng)
-
+        rand = SampledAttacker(lambda obs, rng: sample_uniform(space, rng), seed)
         return Attacker("random", rand, _batched(rand))
     if text.startswith("scripted:"):
         name = text[len("scripted:"):]

@@ -117,6 +117,17 @@ def test_validation_matches_random_to_the_critical_count_in_every_episode(mask_p
         assert r["random"]["mean_perturbed_steps"] == pytest.approx(r["critical"]["mean_perturbed_steps"])
 
 
+def test_validation_is_the_same_on_one_process_or_several(mask_ppo):
+    """Every episode is seeded by its own seed (the sampling attacker reseeded too), so spreading the
+    episodes over forked workers changes nothing, doses included."""
+    spec = EnvSpec("pass2d")
+    res = train_mask(spec, _zero_attacker, DualState(c1=10, c2=5), mask_ppo, MASK, seed=0, updates=1)
+    tables = [validate_perturbation(spec, resolve_attacker("random", spec.make_game(), seed=3).single, res.policy,
+                                    episodes=20, seed=7, doses=[0, 4, 8], workers=w) for w in (1, 2, 3)]
+    assert tables[0] == tables[1] == tables[2]
+    assert [r["n"] for r in tables[0]["dose_response"]] == [0, 4, 8]
+
+
 def test_a_converged_mask_stops_before_its_budget(mask_ppo):
     # the zero runner never finishes: failure is 1.0 whatever the mask does, so it saturates at once
     duals = DualState(c1=10, c2=5)

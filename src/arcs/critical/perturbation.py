@@ -56,11 +56,18 @@ class Arena:
 
 
 def play(arena: Arena, attacker: SingleAttacker, rule: PerturbRule, seed: int, keep_obs: bool = False) -> Episode:
-    """One episode with the victim's action replaced by a random one wherever ``rule`` says so."""
+    """One episode with the victim's action replaced by a random one wherever ``rule`` says so.
+
+    The episode depends on ``seed`` alone: the game, the victim, the rule's generator and (when it
+    samples) the attacker are all seeded from it, so every condition plays the same noise.
+    """
     game, victim = arena.game, arena.victim
     vobs, aobs = game.reset(seed=seed)
     victim.reset(seed=seed + 1)
     rng = np.random.default_rng(seed + 2)
+    reseed = getattr(attacker, "reseed", None)
+    if callable(reseed):
+        reseed(seed + 4)
     n = t = 0
     seen: list[np.ndarray] = []
     while True:
@@ -133,58 +140,122 @@ def default_doses(c1: int, c2: int) -> list[int]:
     return sorted({0, max(1, c2 // 2), c2, c1, int(round(1.5 * c1)), 2 * c1, 3 * c1})
 
 
-def dose_response(arena: Arena, attacker: SingleAttacker, prob: Callable[[np.ndarray], float],
-                  none: Condition, seeds: list[int], doses: list[int]) -> list[dict[str, Any]]:
-    """Victim failure against the number of perturbed steps, top-ranked critical vs random."""
-    scores = np.concatenate([[prob(o) for o in e.victim_obs] for e in none.episodes])
+def _top_ranked_threshold(scores: np.ndarray, n: int, episodes: int) -> float:
+    """The pi_M probability that, over the unperturbed episodes' states, selects ``n`` per episode."""
     ranked = np.sort(scores)[::-1]
-    lengths = [e.length for e in none.episodes]
-    rows: list[dict[str, Any]] = []
-    for n in doses:
-        if n == 0:
-            base = none.as_dict()
-            rows.append({"n": 0, "threshold": None, "critical": base, "random": base, "critical_beats_random": False})
-            continue
-        k = min(len(ranked) - 1, n * len(seeds) - 1)
-        tau = float(ranked[k])
+    return float(ranked[min(len(ranked) - 1, n * episodes - 1)])
 
-        crit = Condition([play(arena, attacker, _TopRanked(prob, tau, n), s) for s in seeds])
-        rand = _matched_random(arena, attacker, seeds, [e.perturbed for e in crit.episodes], lengths)
-        c, r = crit.as_dict(), rand.as_dict()
-        rows.append({"n": n, "threshold": tau, "critical": c, "random": r, "critical_beats_random": _beats(c, r)})
-    return rows
+
+# What the forked workers of one validation inherit: (arena, attacker, pi_M's probability).
+_SHARED: dict[str, Any] = {}
+
+
+def _base_chunk(seeds: list[int], scores: bool) -> tuple[list[Episode], list[Episode], list[Episode], np.ndarray]:
+    """The none, critical and matched-random episodes of ``seeds``, and (``scores``) pi_M's probability of
+    every state of the unperturbed episodes."""
+    arena, attacker, prob = _SHARED["arena"], _SHARED["attacker"], _SHARED["prob"]
+    none = [play(arena, attacker, lambda t, o, rng: False, s, keep_obs=scores) for s in seeds]
+    critical = [play(arena, attacker, lambda t, o, rng: bool(rng.random() < prob(o)), s) for s in seeds]
+    random = _matched_random(arena, attacker, seeds, [e.perturbed for e in critical],
+                             [e.length for e in none]).episodes
+    probs = np.asarray([prob(o) for e in none for o in e.victim_obs], dtype=np.float64)
+    for e in none:
+        e.victim_obs = []  # the scores are what the dose-response needs; no observations cross processes
+    return none, critical, random, probs
+
+
+def _dose_chunk(seeds: list[int], lengths: list[int], doses: list[tuple[int, float]]
+                ) -> list[tuple[list[Episode], list[Episode]]]:
+    """For each (n, threshold): the top-ranked critical and the matched random episodes of ``seeds``."""
+    arena, attacker, prob = _SHARED["arena"], _SHARED["attacker"], _SHARED["prob"]
+    out = []
+    for n, tau in doses:
+        crit = [play(arena, attacker, _TopRanked(prob, tau, n), s) for s in seeds]
+        rand = _matched_random(arena, attacker, seeds, [e.perturbed for e in crit], lengths).episodes
+        out.append((crit, rand))
+    return out
+
+
+def _chunks(seeds: list[int], parts: int) -> list[list[int]]:
+    size = -(-len(seeds) // parts)
+    return [seeds[i:i + size] for i in range(0, len(seeds), size)]
+
+
+def _run_chunks(fn: Callable[..., Any], args: list[tuple[Any, ...]]) -> list[Any]:
+    """``fn(*a)`` for each ``a``: in forked worker processes (they inherit ``_SHARED``) when there are
+    several, else here.  Each episode depends on its seed alone, so the results are the same either way."""
+    if len(args) <= 1:
+        return [fn(*a) for a in args]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(len(args), mp_context=multiprocessing.get_context("fork")) as pool:
+        return list(pool.map(fn, *zip(*args, strict=True)))
 
 
 def validate_perturbation(spec: EnvSpec, attacker: SingleAttacker, mask: MaskPolicy, episodes: int = 200,
-             seed: int = 50_000, doses: list[int] | None = None) -> dict[str, Any]:
+             seed: int = 50_000, doses: list[int] | None = None, workers: int | None = None) -> dict[str, Any]:
     """Victim failure rate under no, random and critical perturbation, on the same episode seeds.
 
     ``doses`` adds the dose-response table (``None``: none).  The result holds
     each condition's rate with its interval, ``critical_beats_random``
     (non-overlapping 95% intervals, critical above), ``critical_above_random``
-    (point estimates) and ``dose_response``.
+    (point estimates) and ``dose_response``.  The episodes are spread over
+    ``workers`` forked processes (default: the usable cores); every episode is
+    seeded by its own seed, so the result does not depend on how many.
     """
     from arcs.runs.progress import progress
+    from arcs.train.shards import usable_cores
 
     seeds = [seed + k for k in range(episodes)]
-    prob = mask.fast()
+    parts = max(1, min(workers or usable_cores(), episodes // 10 or 1))
+    chunks = _chunks(seeds, parts)
     arena = Arena(spec)
-    with progress(3, f"perturbation validation ({episodes} episodes x none, critical, random)") as advance:
-        none = Condition([play(arena, attacker, lambda t, o, rng: False, s, keep_obs=doses is not None)
-                          for s in seeds])
-        advance()
-        critical = Condition([play(arena, attacker, lambda t, o, rng: bool(rng.random() < prob(o)), s)
-                              for s in seeds])
-        advance()
-        random = _matched_random(arena, attacker, seeds, [e.perturbed for e in critical.episodes],
-                                 [e.length for e in none.episodes])
-        advance()
+    _SHARED.update(arena=arena, attacker=attacker, prob=mask.fast())
+    try:
+        with progress(2 if doses else 1, f"perturbation validation ({episodes} episodes x none, critical, random"
+                      + (f", {len(doses)} doses" if doses else "") + f"; {len(chunks)} process(es))") as advance:
+            base = _run_chunks(_base_chunk, [(c, bool(doses)) for c in chunks])
+            advance()
+            none = Condition([e for b in base for e in b[0]])
+            critical = Condition([e for b in base for e in b[1]])
+            random = Condition([e for b in base for e in b[2]])
+            rows: list[dict[str, Any]] = []
+            if doses:
+                scores = np.concatenate([b[3] for b in base])
+                plan = [(n, _top_ranked_threshold(scores, n, episodes)) for n in doses if n > 0]
+                lengths = [e.length for e in none.episodes]
+                starts = np.cumsum([0] + [len(c) for c in chunks])
+                per = _run_chunks(_dose_chunk, [(c, lengths[starts[i]:starts[i + 1]], plan)
+                                                for i, c in enumerate(chunks)])
+                advance()
+                rows = _dose_rows(doses, plan, none, per)
+    finally:
+        _SHARED.clear()
+        arena.close()
     out: dict[str, Any] = {"none": none.as_dict(), "random": random.as_dict(), "critical": critical.as_dict()}
     out["random"]["matching"] = "per episode: the critical episode's count, uniformly among the unperturbed steps"
     crit, rand = out["critical"]["victim_failure_rate"], out["random"]["victim_failure_rate"]
     out["critical_beats_random"] = _beats(out["critical"], out["random"])
     out["critical_above_random"] = bool(crit["value"] > rand["value"])
     out["episode_seeds"] = [seeds[0], seeds[-1]]
-    out["dose_response"] = dose_response(arena, attacker, prob, none, seeds, doses) if doses else []
-    arena.close()
+    out["dose_response"] = rows
     return out
+
+
+def _dose_rows(doses: list[int], plan: list[tuple[int, float]], none: Condition,
+               per_chunk: list[list[tuple[list[Episode], list[Episode]]]]) -> list[dict[str, Any]]:
+    """The dose-response table from the chunks' episodes (dose 0 is the unperturbed condition)."""
+    rows: list[dict[str, Any]] = []
+    at = {n: i for i, (n, _) in enumerate(plan)}
+    for n in doses:
+        if n == 0:
+            base = none.as_dict()
+            rows.append({"n": 0, "threshold": None, "critical": base, "random": base, "critical_beats_random": False})
+            continue
+        i = at[n]
+        c = Condition([e for chunk in per_chunk for e in chunk[i][0]]).as_dict()
+        r = Condition([e for chunk in per_chunk for e in chunk[i][1]]).as_dict()
+        rows.append({"n": n, "threshold": plan[i][1], "critical": c, "random": r,
+                     "critical_beats_random": _beats(c, r)})
+    return rows
