@@ -12,7 +12,7 @@ from typing import Any
 
 from arcs.config import AttackConfig
 from arcs.methods.registry import register_method
-from arcs.methods.reward_selection import select_reward, selected_attacker
+from arcs.methods.reward_selection import search_record, select_reward, selected_attacker
 from arcs.methods.settings import SearchSettings
 from arcs.methods.training import evaluate_with_references, train_and_save
 from arcs.rewards.resolve import reward_file
@@ -37,11 +37,7 @@ def run_ar(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: SearchS
     ev["timesteps"] = result.timesteps
     ev["resumed_from"] = result.resumed_from
     ev["reward_file"] = str(selected)
-    summary = folder.path / "search" / "summary.json"
-    if summary.is_file():
-        search = folder.read("search/summary.json")
-        ev["search"] = search["selected"]
-        ev["search_steps_trained"] = search.get("steps_trained")
+    ev.update(search_record(folder))
     if continued:
         ev["continued_from"] = {**continued, "attacker_steps": continued["candidate_steps"] + result.timesteps}
     folder.write("eval.json", ev)

@@ -58,3 +58,12 @@ def selected_attacker(folder: RunFolder, settings: SearchSettings) -> tuple[tupl
                         "again in a new run folder or set continue_candidate: false")
     info = {"candidate": sel["label"], "candidate_steps": int(sel["attacker_steps"])}
     return (Path(sel["attacker"]), Path(sel["vecnormalize"])), info
+
+
+def search_record(folder: RunFolder) -> dict[str, Any]:
+    """What a method's ``eval.json`` records of the search in ``folder/search`` (nothing without one): the
+    selected candidate and every step the search trained."""
+    if not (folder.path / "search" / "summary.json").is_file():
+        return {}
+    summary = folder.read("search/summary.json")
+    return {"search": summary["selected"], "search_steps_trained": summary.get("steps_trained")}

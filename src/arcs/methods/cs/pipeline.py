@@ -37,6 +37,7 @@ from arcs.methods.cs.phases import (
     train_initial_mask,
 )
 from arcs.methods.cs.settings import CSSettings
+from arcs.methods.reward_selection import search_record
 from arcs.methods.training import evaluate_with_references
 from arcs.reports.cs_report import write_report
 from arcs.runs.folder import RunFolder
@@ -122,9 +123,8 @@ def run_cs_pipeline(cfg: AttackConfig, folder: RunFolder, resume: bool, reward: 
         if continued:  # the pre-trained attacker continued the selected search candidate's
             summary["continued_from"] = {**continued, "attacker_steps": continued["candidate_steps"]
                                          + summary["timesteps"]}
-        search = folder.path / "search" / "summary.json"
-        if search.is_file():
-            summary["search_steps_trained"] = folder.read("search/summary.json").get("steps_trained")
+        if "search_steps_trained" in (record := search_record(folder)):
+            summary["search_steps_trained"] = record["search_steps_trained"]
         folder.write("eval.json", summary)
     write_report(folder, summary, label)
     return summary
