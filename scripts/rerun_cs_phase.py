@@ -42,10 +42,12 @@ def _copy(src: Path, dst: Path, new_mask: bool, changes: list[str]) -> None:
     folder.set_status("running")  # resumable again
 
 
-def _score(run: Path, phase: str) -> float:
+def _score(run: Path, phase: str, episodes: int) -> float:
     out = run / f"stochastic_{phase}.json"
-    subprocess.run([sys.executable, "-m", "arcs", "eval", "--run", str(run), "--phase", phase, "--stochastic",
-                    "--references", "", "--json", str(out)], check=True, capture_output=True)
+    if not out.is_file() or read_json(out).get("episodes") != episodes:
+        subprocess.run([sys.executable, "-m", "arcs", "eval", "--run", str(run), "--phase", phase, "--stochastic",
+                        "--episodes", str(episodes), "--references", "", "--json", str(out)], check=True,
+                       capture_output=True)
     return float(read_json(out)["results"]["attacker"]["success_rate"]["value"])
 
 
@@ -56,17 +58,24 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--new-mask", action="store_true", help="also re-train the first mask")
     ap.add_argument("--out", type=Path, default=Path("experiments/cs-variants"))
+    ap.add_argument("--episodes", type=int, default=200, help="evaluation episodes of each attacker (shared seeds)")
     args = ap.parse_args()
+    log_path = args.out / "results.jsonl"
+    rows = [json.loads(line) for line in log_path.read_text().splitlines()] if log_path.is_file() else []
+    done = {(r["variant"], r["run"]) for r in rows}
     for src in args.runs:
+        if (args.name, str(src)) in done:
+            continue  # measured before a stop
         dst = args.out / args.name / src.name
         _copy(src, dst, args.new_mask, args.set)
         with open(dst.with_suffix(".log"), "w") as log:
             subprocess.run([sys.executable, "-m", "arcs", "attack", "--out", str(dst), "--resume"], check=True,
                            stdout=log, stderr=subprocess.STDOUT)
         row = {"variant": args.name, "settings": args.set, "new_mask": args.new_mask, "run": str(src),
-               "plain": _score(dst, "plain"), "cs": _score(dst, "cs")}
+               "episodes": args.episodes, "plain": _score(dst, "plain", args.episodes),
+               "cs": _score(dst, "cs", args.episodes)}
         row["cs_minus_plain"] = row["cs"] - row["plain"]
-        with open(args.out / "results.jsonl", "a") as f:
+        with open(log_path, "a") as f:
             f.write(json.dumps(row) + "\n")
         print(json.dumps(row), flush=True)
 
