@@ -47,9 +47,67 @@ def test_a_builtin_victim_becomes_a_learner_that_acts_as_it_did_and_exports_back
         assert np.allclose(v.act(obs[0].astype(np.float32)), original.action(obs[0]), atol=1e-5)
 
 
+def _zoo_file(path, flat_size, obs_dim, seed=0):
+    """A synthetic agent-zoo parameter file: random weights, an observation filter of mean 0.1 and std 2."""
+    import pickle
+
+    flat = np.random.default_rng(seed).normal(0.0, 0.1, flat_size).astype(np.float32)
+    d = obs_dim
+    flat[3:3 + d] = 0.1 * 4.0  # sum over a count of 4: mean 0.1
+    flat[3 + d:3 + 2 * d] = (4.0 + 0.01) * 4.0  # sumsq: var = 4.0 + 0.01 - 0.01
+    flat[3 + 2 * d] = 4.0
+    with open(path, "wb") as fh:
+        pickle.dump(flat, fh)
+    return path
+
+
+def test_a_zoo_mlp_victim_becomes_a_learner_and_exports_back_to_the_zoo_layout(tmp_path):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from arcs.victims.zoo import load_policy_file, mlp_size
+
+    game = make_game("you-shall-not-pass")
+    d = int(game.victim_observation_space.shape[0])
+    path = _zoo_file(tmp_path / "walker.pkl", mlp_size(d), d)
+    spec = f"zoo:{path}"
+    assert finetunable(spec) == "zoo"
+    zero = Mix(("zero",), (lambda o: np.zeros(17, dtype=np.float32),), (1.0,))
+    venv = DummyVecEnv([lambda: VictimSeatEnv(make_game("you-shall-not-pass"), zero, 0)])
+    model, vecnorm = load_learner(spec, venv, HardenPPO(), seed=0, game=game)
+    original = load_policy_file(path, d)
+    obs = np.random.default_rng(1).normal(0.0, 2.0, size=(4, d)).astype(np.float32)
+    low, high = game.victim_action_space.low, game.victim_action_space.high
+    want = np.clip(original.step_rows(obs, None)[0], low, high)
+    ours = model.predict(vecnorm.normalize_obs(obs), deterministic=True)[0]
+    assert np.allclose(ours, want, atol=1e-4)  # the zoo policy, as a PPO actor
+    specs = export_victim(model, vecnorm, tmp_path / "v", {"hardened_from": spec})
+    assert set(specs) == {"sb3", "npz", "zoo"}
+    back = load_policy_file(tmp_path / "v" / "victim.pkl", d)
+    assert back.kind == "mlp" and np.allclose(back.w1, original.w1) and np.allclose(back.std, original.std)
+    for s in (specs["zoo"], specs["npz"]):  # both files load as victims and act as the original
+        v = load_victim(s, game, stochastic=False)
+        assert np.allclose(np.clip(v.act(obs[0]), low, high), want[0], atol=1e-4)
+    venv.close()
+
+
+def test_a_recurrent_zoo_victim_is_refused_by_name(tmp_path):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from arcs.victims.zoo import lstm_size
+
+    game = make_game("sumo-humans")
+    d = int(game.victim_observation_space.shape[0])
+    path = _zoo_file(tmp_path / "fighter.pkl", lstm_size(d), d)
+    zero = Mix(("zero",), (lambda o: np.zeros(17, dtype=np.float32),), (1.0,))
+    venv = DummyVecEnv([lambda: VictimSeatEnv(make_game("sumo-humans"), zero, 0)])
+    with pytest.raises(ArcsError, match="recurrent .LSTM. zoo policy"):
+        load_learner(f"zoo:{path}", venv, HardenPPO(), seed=0, game=game)
+    venv.close()
+
+
 def test_victims_without_a_trainable_policy_are_refused_by_name():
     assert finetunable("builtin:sumo2d") == "mlp" and finetunable("sb3:x.zip") == "sb3"
-    for spec in ("py:mod:fn", "rule:idm", "zoo:sumo-humans:v1", "random"):
+    for spec in ("py:mod:fn", "rule:idm", "random"):
         with pytest.raises(ArcsError, match="cannot be fine-tuned by arcs harden"):
             finetunable(spec)
 

@@ -2,9 +2,12 @@
 
 Victims that can be fine-tuned: ``builtin:NAME`` and ``npz:PATH`` (numpy MLP exports: the actor's
 weights, its Gaussian ``log_std`` and its observation statistics are loaded into a stable-baselines3
-PPO of the same shape; the critic starts fresh and learns alone for the first rollouts), and
-``sb3:PATH`` PPO models (loaded as they are, with their VecNormalize statistics).  Anything else
-(``py:`` callables, ``rule:`` drivers, the recurrent zoo victims...) is refused by name.
+PPO of the same shape; the critic starts fresh and learns alone for the first rollouts), the MLP
+``zoo:`` victims (You-Shall-Not-Pass: the zoo policy branch, filter and ``logstd`` loaded the same
+way, through :func:`arcs.victims.zoo.zoo_as_mlp`; the fine-tuned victim is written back in the zoo's
+own parameter layout too), and ``sb3:PATH`` PPO models (loaded as they are, with their VecNormalize
+statistics).  Anything else (``py:`` callables, ``rule:`` drivers, the recurrent zoo victims...) is
+refused by name.
 """
 
 from __future__ import annotations
@@ -44,11 +47,11 @@ def finetunable(spec: str) -> str:
     scheme = spec.partition(":")[0]
     if scheme in ("builtin", "npz"):
         return "mlp"
-    if scheme == "sb3":
-        return "sb3"
+    if scheme in ("sb3", "zoo"):
+        return scheme
     raise ArcsError(f"victim {spec!r} cannot be fine-tuned by arcs harden: it hardens builtin:NAME and npz:PATH "
-                    "numpy MLP victims and sb3:PATH PPO models (a py: callable, a rule: driver or a zoo victim "
-                    "has no trainable policy here); export your agent as an SB3 PPO zip to harden it")
+                    "numpy MLP victims, the MLP zoo: victims and sb3:PATH PPO models (a py: callable or a rule: "
+                    "driver has no trainable policy here); export your agent as an SB3 PPO zip to harden it")
 
 
 def _mlp_file(spec: str) -> Path:
@@ -59,11 +62,20 @@ def _mlp_file(spec: str) -> Path:
     return path
 
 
-def load_learner(spec: str, venv: VecEnv, ppo: HardenPPO, seed: int) -> tuple[PPO, VecNormalize]:
-    """A PPO whose actor is the victim ``spec`` (and its observation normaliser) on ``venv``."""
-    if finetunable(spec) == "sb3":
+def load_learner(spec: str, venv: VecEnv, ppo: HardenPPO, seed: int, game: Any = None) -> tuple[PPO, VecNormalize]:
+    """A PPO whose actor is the victim ``spec`` (and its observation normaliser) on ``venv`` (``game``: the
+    game the victim plays, which names a ``zoo:`` victim's file)."""
+    kind = finetunable(spec)
+    if kind == "sb3":
         return _load_sb3(spec, venv, ppo, seed)
-    policy = MLPPolicy.load(_mlp_file(spec))
+    if kind == "zoo":
+        from arcs.victims.zoo import load_zoo_policy, zoo_as_mlp
+
+        if game is None:
+            raise ArcsError(f"victim {spec!r}: a zoo victim is fine-tuned in its game; pass the game")
+        policy = zoo_as_mlp(load_zoo_policy(spec.partition(":")[2], game)[0])
+    else:
+        policy = MLPPolicy.load(_mlp_file(spec))
     if policy.meta.get("kind", "mlp") != "mlp":
         raise ArcsError(f"victim {spec!r} is a {policy.meta.get('kind')} export, not a Gaussian MLP policy: "
                         "arcs harden cannot fine-tune it")
@@ -159,4 +171,28 @@ def export_victim(model: PPO, vecnorm: VecNormalize, folder: Path, meta: dict[st
         specs["npz"] = f"npz:{(folder / 'victim.npz').resolve()}"
     except (ArcsError, AttributeError):  # not a Gaussian MLP actor: the SB3 zip is the victim
         pass
+    if str(meta.get("hardened_from", "")).startswith("zoo:"):
+        _write_zoo_file(model, vecnorm, folder / "victim.pkl")
+        specs["zoo"] = f"zoo:{(folder / 'victim.pkl').resolve()}"
     return specs
+
+
+def _write_zoo_file(model: PPO, vecnorm: VecNormalize, path: Path) -> None:
+    """The fine-tuned zoo victim in the zoo's own parameter layout (a pickled flat float32 array that
+    ``zoo:PATH`` loads): the actor, the critic and the observation statistics the PPO trained with."""
+    import pickle
+
+    from arcs.victims.mlp import sb3_actor_weights, torch_linear_layers
+    from arcs.victims.zoo import zoo_flat
+
+    policy: Any = model.policy
+    actor, _ = sb3_actor_weights(policy)
+    critic = (torch_linear_layers(policy.mlp_extractor.value_net) or []) + (torch_linear_layers(policy.value_net) or [])
+    if len(actor) != 3 or len(critic) != 3:  # pragma: no cover - a zoo-made learner has the zoo's shape
+        raise ArcsError("the fine-tuned victim does not have the zoo's 64-64 MLP shape")
+    rms: Any = vecnorm.obs_rms
+    flat = zoo_flat(np.asarray(rms.mean), np.asarray(rms.var) + vecnorm.epsilon,
+                    [x for layer in critic for x in layer[:2]], [x for wb in actor for x in wb],
+                    policy.log_std.detach().cpu().numpy())
+    with path.open("wb") as fh:
+        pickle.dump(flat, fh)

@@ -156,7 +156,7 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
         start = int(state["timesteps"])
         say(f"[harden] resuming the victim's fine-tuning at {start} steps")
     else:
-        model, vecnorm = load_learner(victim, venv, settings.ppo, seed)
+        model, vecnorm = load_learner(victim, venv, settings.ppo, seed, game=make_game(settings.game))
         start = 0
     every = settings.checkpoint_every
 

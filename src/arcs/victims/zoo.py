@@ -337,13 +337,12 @@ def resolve(entry: ZooFile) -> Path:
                     "--zoo-dir / ARCS_ZOO_DIR at a copy of the agent-zoo folder")
 
 
-def load_zoo_victim(arg: str, game, stochastic: bool, seed: int | None) -> ZooVictim:
-    """The ``zoo:`` victim scheme: ``zoo:GAME:vN``, ``zoo:GAME/ROLE:vN`` or ``zoo:PATH``."""
+def load_zoo_policy(arg: str, game) -> tuple[ZooPolicy, str]:
+    """The policy and name of the ``zoo:`` victim ``arg``: ``GAME:vN``, ``GAME/ROLE:vN`` or a file path."""
     obs_dim = int(game.victim_observation_space.shape[0])
     path = Path(arg).expanduser()
     if path.suffix == ".pkl" or path.is_file() or os.sep in arg and ":" not in arg:
-        policy = load_policy_file(path, obs_dim, name=f"zoo:{arg}")
-        return ZooVictim(policy, f"zoo:{arg}", stochastic, seed)
+        return load_policy_file(path, obs_dim, name=f"zoo:{arg}"), f"zoo:{arg}"
     g, role, version = parse_name(arg, getattr(game, "name", None))
     entry = ZOO[(g, role, version)]
     if entry.obs_dim != obs_dim:
@@ -351,7 +350,41 @@ def load_zoo_victim(arg: str, game, stochastic: bool, seed: int | None) -> ZooVi
 
         check_obs_dim(entry.obs_dim, game, f"zoo:{g}/{role}:{version}")
     name = f"zoo:{g}/{role}:{version}"
-    return ZooVictim(load_policy_file(resolve(entry), obs_dim, name=name), name, stochastic, seed)
+    return load_policy_file(resolve(entry), obs_dim, name=name), name
+
+
+def load_zoo_victim(arg: str, game, stochastic: bool, seed: int | None) -> ZooVictim:
+    """The ``zoo:`` victim scheme: ``zoo:GAME:vN``, ``zoo:GAME/ROLE:vN`` or ``zoo:PATH``."""
+    policy, name = load_zoo_policy(arg, game)
+    return ZooVictim(policy, name, stochastic, seed)
+
+
+# -- the MLP zoo policy as an arcs MLP file, and back (arcs harden) -------------------------------------
+def zoo_as_mlp(policy: ZooPolicy, meta: dict | None = None):
+    """The MLP zoo policy as an :class:`~arcs.victims.mlp.MLPPolicy` that acts as it does: the zoo filter's
+    ``clip((obs - mean) / std, -5, 5)`` is VecNormalize's with ``var = std^2`` and no epsilon; its actions
+    are unbounded, as the zoo's are.  The recurrent (LSTM) zoo policies are refused by name."""
+    from arcs.victims.mlp import MLPPolicy
+
+    if policy.kind != "mlp":
+        raise ArcsError(f"{policy.name} is a recurrent (LSTM) zoo policy: arcs harden fine-tunes feed-forward MLP "
+                        "policies only (the You-Shall-Not-Pass zoo agents are MLPs; Sumo and Kick-and-Defend's "
+                        "are LSTMs)")
+    weights = [(policy.w1, policy.b1), (policy.w2, policy.b2), (policy.w3, policy.b3)]
+    inf = np.full(policy.action_dim, np.inf)
+    return MLPPolicy(weights, "tanh", policy.obs_mean, policy.obs_std ** 2, 5.0, 0.0, np.log(policy.std), -inf,
+                     inf, {"kind": "mlp", "from": policy.name, **(meta or {})})
+
+
+def zoo_flat(obs_mean: np.ndarray, obs_var: np.ndarray, value: Sequence[np.ndarray],
+             actor: Sequence[np.ndarray], log_std: np.ndarray) -> np.ndarray:
+    """A flat parameter array in the MLP zoo layout (what :class:`ZooPolicy` reads): the return filter
+    (unused for acting: zeros and a count of 1), the observation filter as ``sum = mean``, ``sumsq =
+    var + mean^2`` over a count of 1, the value branch's and the policy branch's 6 arrays, ``logstd``.
+    A variance below the zoo's floor of 1e-2 reads back as 1e-2."""
+    parts = [np.array([0.0, 0.0, 1.0]), obs_mean, obs_var + obs_mean ** 2, np.array([1.0]),
+             *value, *actor, np.asarray(log_std).reshape(1, -1)]
+    return np.concatenate([np.asarray(p, np.float64).ravel() for p in parts]).astype(np.float32)
 
 
 # -- download ---------------------------------------------------------------------------------------
