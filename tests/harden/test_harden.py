@@ -180,3 +180,17 @@ def test_bad_input_is_refused_before_a_run_folder_exists(tmp_path, capsys):
         else:
             assert code == 2
         assert message in capsys.readouterr().err and not out.exists()
+
+
+def test_the_victims_act_in_the_evaluations_as_in_the_first_attack(tmp_path):
+    from arcs.harden.loop import HardenSettings
+    from arcs.runs.folder import RunFolder
+
+    for mode in (True, False):
+        run = RunFolder.create(tmp_path / f"attack-{mode}", {"game": "sumo2d", "victim_stochastic": mode})
+        s = HardenSettings("sumo2d", "builtin:sumo2d", [str(run.path)], 1000)
+        assert s.victim_stochastic is None and s.resolved().victim_stochastic is mode
+    zip_only = HardenSettings("sumo2d", "builtin:sumo2d", [str(tmp_path / "a.zip")], 1000)
+    assert zip_only.resolved().victim_stochastic is False  # no run folder: greedy, as the attacks score by default
+    given = HardenSettings("sumo2d", "builtin:sumo2d", [str(run.path)], 1000, victim_stochastic=True)
+    assert given.resolved().victim_stochastic is True

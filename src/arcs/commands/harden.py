@@ -27,8 +27,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Add the ``harden`` subcommand to the ``arcs`` parser."""
     h = sub.add_parser("harden", help="fine-tune the victim against the attackers found, then attack it again")
     h.add_argument("--game", help="game (default sumo2d)")
-    h.add_argument("--victim", help="the victim to harden: builtin:NAME, npz:PATH or sb3:PATH (a PPO model); "
-                                    "default: the game's own")
+    h.add_argument("--victim", help="the victim to harden: builtin:NAME, npz:PATH, sb3:PATH (a PPO model) or a "
+                                    "feed-forward zoo: victim; default: the game's own")
     h.add_argument("--attackers", help="comma-separated run folders or attacker zips of the attacks found "
                                        "(required unless --resume)")
     h.add_argument("--steps", type=positive, help="victim fine-tuning steps per round (default 400000)")
@@ -42,6 +42,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     h.add_argument("--reattack-steps", type=positive, help="the re-attack's steps (default: the first attack's)")
     h.add_argument("--eval-episodes", type=positive, default=200)
     h.add_argument("--n-envs", type=positive, default=8, help="the victim's fine-tuning envs (default 8)")
+    h.add_argument("--stochastic-victim", action=argparse.BooleanOptionalAction, default=None,
+                   help="the victims sample their actions in the evaluations (default: as in the first attack)")
     h.add_argument("--out", type=Path, help="run folder (default runs/harden-GAME-seedS)")
     h.add_argument("--resume", action="store_true", help="continue the run in --out at the round it reached")
     return h
@@ -72,7 +74,7 @@ def _run(args: argparse.Namespace) -> int:
                                   mix=args.mix if args.mix is not None else dict(DEFAULT_MIX),
                                   reattack=None if args.reattack == "none" else args.reattack,
                                   reattack_steps=args.reattack_steps, eval_episodes=args.eval_episodes,
-                                  n_envs=args.n_envs, ppo=ppo)
+                                  n_envs=args.n_envs, ppo=ppo, victim_stochastic=args.stochastic_victim)
         out = args.out or Path("runs") / f"harden-{game}-seed{args.seed}"
         summary = run_harden(settings, out)
         args.out = out

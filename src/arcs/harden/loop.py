@@ -55,6 +55,19 @@ class HardenSettings:
     n_envs: int = 8
     checkpoint_every: int = 65_536
     ppo: HardenPPO = field(default_factory=HardenPPO)
+    # the victims act in the evaluations as in the first attack (its victim_stochastic; False without a
+    # run folder): None is resolved when the run starts and recorded
+    victim_stochastic: bool | None = None
+
+    def resolved(self) -> HardenSettings:
+        """A copy with ``victim_stochastic`` taken from the first attacker run when it is not set."""
+        if self.victim_stochastic is not None:
+            return self
+        first = Path(self.attackers[0]) if self.attackers else None
+        mode = False
+        if first is not None and first.is_dir() and (first / "config.json").is_file():
+            mode = bool(RunFolder.open(first).config().get("victim_stochastic", False))
+        return dataclasses.replace(self, victim_stochastic=mode)
 
     def validate(self) -> None:
         finetunable(self.victim)
@@ -230,7 +243,8 @@ def _evaluate_round(settings: HardenSettings, original: str, hardened: str, atta
         row: dict[str, Any] = {"opponent": a, "kind": "reference" if a in ("zero", "random") else
                                "new attacker" if a == new_attacker else "old attacker"}
         for label, victim in (("original", original), ("hardened", hardened)):
-            spec = EnvSpec(settings.game, victim=victim, reward="game")
+            spec = EnvSpec(settings.game, victim=victim, reward="game",
+                           victim_stochastic=bool(settings.victim_stochastic))
             row[label] = _rate(spec, a, game, settings.eval_episodes, settings.eval_seed, det)
         rows.append(row)
     game.close()
@@ -250,6 +264,7 @@ def run_harden(settings: HardenSettings | None, out: Path, resume: bool = False,
         folder.set_status("running", resumed=True)
     else:
         settings.validate()
+        settings = settings.resolved()
         attack = _attack_config(settings)  # before the run folder exists: a bad --reattack leaves nothing behind
         folder = RunFolder.create(out, settings.to_dict())
     victim, attackers = settings.victim, [str(Path(a).resolve()) if Path(a).exists() else a

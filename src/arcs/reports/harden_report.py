@@ -54,10 +54,12 @@ def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) ->
              f"on its own game reward against a mix of opponents ({', '.join(f'{k} {v:g}' for k, v in settings.mix.items())}), "
              "then attacks the hardened victim again from scratch"
              + (f" ({summary['rounds'][0].get('reattack_method')}, {summary['rounds'][0].get('reattack_steps')} steps: "
-                "the method and budget of the attack that found the first attacker)"
+                + ("the method of the attack that found the first attacker, at the budget --reattack-steps set)"
+                   if settings.reattack_steps else "the method and budget of the attack that found the first attacker)")
                 if settings.reattack and summary["rounds"] else " (re-attack off)")
-             + f". Every number: {settings.eval_episodes} episodes, the same seeds for both victims, "
-             "95% Wilson intervals. Attacker success is the share of episodes the attacker wins.", ""]
+             + f". Every number: {settings.eval_episodes} episodes, the same seeds for both victims, both victims "
+             + ("sampling their actions" if settings.victim_stochastic else "acting greedily (their mean action)")
+             + ", 95% Wilson intervals. Attacker success is the share of episodes the attacker wins.", ""]
     for rnd in summary["rounds"]:
         lines += [f"## Round {rnd['round']}", "", f"Hardened victim: `{rnd['hardened']}`.", "",
                   "| opponent | kind | success vs original victim | success vs hardened victim | "
