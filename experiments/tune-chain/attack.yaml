@@ -1,0 +1,44 @@
+game: sumo2d
+victim: builtin:sumo2d
+game_kwargs: {}
+method: arcs
+reward: null
+steps: 200000
+victim_stochastic: false
+eval_episodes: 200
+eval_seed: 10000
+eval_deterministic: false
+eval_workers: 0
+checkpoint_every: 50000
+eval_at: []
+time_limit_s: null
+ppo:
+  learning_rate: 0.0003
+  clip_range: 0.2
+  n_steps: 512
+  n_epochs: 4
+  batch_size: 512
+  n_envs: 8
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  net_arch:
+  - 64
+  - 64
+  norm_obs: true
+  norm_reward: true
+  vec_env: auto
+  shards: 0
+extra:
+  llm: offline
+  rounds: 4
+  candidates: 4
+  search_steps: 40000
+  workers: 2
+  finetune_steps: 100000
+  rft: potential
+  validation_episodes: 200
+  chain: true
+  continue_candidate: true
