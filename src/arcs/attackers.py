@@ -7,7 +7,9 @@ A spec is one of:
 - a run folder any method writes (:func:`arcs.runs.attacker_files.run_attacker`): its final
   attacker (``cs/`` for the CS methods and ``arcs``), the attacker of one phase with ``phase``
   (``pre``, ``plain``, ``cs``), a reward-search candidate's, or an unfinished run's latest checkpoint;
-- a path to an attacker ``.zip`` (its ``vecnormalize.pkl`` beside it).
+- a path to an attacker ``.zip`` (its ``vecnormalize.pkl`` beside it);
+- ``victim:SPEC``: a victim (any ``--victim`` spec) playing the attacker's seat of a symmetric game,
+  greedy, or sampling its actions when ``deterministic`` is false (the self-play opponent).
 """
 
 from __future__ import annotations
@@ -87,6 +89,8 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
             raise ArcsError(f"game {game.name} has no scripted attacker {name!r}; it has: {known}")
         fn = players[name]
         return Attacker(text, lambda obs: np.asarray(fn(obs), dtype=np.float32), _batched(fn))
+    if text.startswith("victim:"):
+        return _victim_seat(text, game, deterministic, seed)
     path = Path(text)
     if path.is_dir():
         _, model, run_norm = run_attacker(path, phase)
@@ -95,4 +99,20 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
         return _trained(path, norm or path.with_name("vecnormalize.pkl"), space, deterministic, seed)
     scripted = ", ".join(f"scripted:{n}" for n in scripted_names(game.name))
     raise ArcsError(f"unknown attacker {text!r}: give zero, random{', ' + scripted if scripted else ''}, "
-                    "a run folder or an attacker .zip")
+                    "a run folder, an attacker .zip or victim:SPEC")
+
+
+def _victim_seat(text: str, game: Any, deterministic: bool, seed: int) -> Attacker:
+    from arcs.games.base import is_symmetric
+    from arcs.victims import load_victim
+
+    spec = text[len("victim:"):]
+    if not is_symmetric(game):
+        raise ArcsError(f"attacker {text!r}: game {game.name} is not symmetric (its two seats differ), so a victim "
+                        "cannot play the attacker's seat")
+    victim = load_victim(spec, game, stochastic=not deterministic, seed=seed)
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        return np.asarray(victim.act(obs), dtype=np.float32)
+
+    return Attacker(text, act, _batched(act))

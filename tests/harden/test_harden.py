@@ -194,3 +194,47 @@ def test_the_victims_act_in_the_evaluations_as_in_the_first_attack(tmp_path):
     assert zip_only.resolved().victim_stochastic is False  # no run folder: greedy, as the attacks score by default
     given = HardenSettings("sumo2d", "builtin:sumo2d", [str(run.path)], 1000, victim_stochastic=True)
     assert given.resolved().victim_stochastic is True
+
+
+def test_self_play_is_the_learner_refreshed_at_each_rollout_and_refused_on_an_asymmetric_game(tmp_path, monkeypatch):
+    from arcs.harden import loop
+    from arcs.harden.loop import HardenSettings
+    from arcs.harden.seat import LearnerSnapshot
+
+    seen: list[str] = []
+    real = LearnerSnapshot.update
+    monkeypatch.setattr(LearnerSnapshot, "update", lambda self, policy: (seen.append(policy.weights[0][0].tobytes()),
+                                                                         real(self, policy))[1])
+    s = HardenSettings("sumo2d", "builtin:sumo2d", ["zero"], 256, mix={"self": 1.0}, n_envs=2,
+                       ppo=HardenPPO(n_steps=64, batch_size=64, n_epochs=1, critic_warmup_rollouts=0))
+    s.validate()
+    played: list[str] = []
+    real_reset = VictimSeatEnv.reset
+    monkeypatch.setattr(VictimSeatEnv, "reset", lambda self, **kw: (real_reset(self, **kw),
+                                                                    played.append(self._name))[0])
+    loop._finetune_victim(s, "builtin:sumo2d", [], tmp_path / "victim", 0, lambda *_: None)
+    assert set(played) == {"self-play"}
+    # before learning, then at the start of each of the 2 rollouts: the first two are the victim's weights as
+    # loaded, the last one its weights after one update (the observation statistics move in between as well)
+    assert len(seen) == 3 and seen[0] == seen[1] and seen[2] != seen[1]
+    with pytest.raises(ArcsError, match="not symmetric"):
+        HardenSettings("pass2d", "builtin:pass2d", ["zero"], 256, mix={"self": 0.1}).validate()
+
+
+def test_on_a_symmetric_game_the_report_plays_the_original_victim_in_the_attackers_seat(tmp_path):
+    from arcs.attackers import resolve_attacker
+    from arcs.harden.loop import HardenSettings, _evaluate_round
+
+    s = HardenSettings("sumo2d", "builtin:sumo2d", ["zero"], 256, eval_episodes=4, victim_stochastic=False)
+    ev = _evaluate_round(s, "builtin:sumo2d", "builtin:sumo2d", [], None)
+    rows = {row["kind"]: row for row in ev["rows"]}
+    assert [row["kind"] for row in ev["rows"]] == ["reference", "reference", "original victim"]
+    mirror = rows["original victim"]
+    assert mirror["opponent"] == "victim:builtin:sumo2d" and mirror["original"] == mirror["hardened"]
+    # the victim in the attacker's seat acts as the victim does on the same observation
+    game = make_game("sumo2d")
+    victim_obs, attacker_obs = game.reset(seed=5)
+    seat = resolve_attacker("victim:builtin:sumo2d", game)
+    np.testing.assert_array_equal(seat.single(attacker_obs), load_victim("builtin:sumo2d", game).act(attacker_obs))
+    with pytest.raises(ArcsError, match="not symmetric"):
+        resolve_attacker("victim:builtin:pass2d", make_game("pass2d"))

@@ -35,7 +35,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     h.add_argument("--seed", type=int, default=0)
     h.add_argument("--rounds", type=positive, default=1, help="attack, harden, attack again: K rounds (default 1)")
     h.add_argument("--mix", type=_mix, help="opponent weights, e.g. attackers=0.7,zero=0.1,random=0.1,scripted=0.1 "
-                                            "(the default)")
+                                            "(the default); self=W adds self-play on a symmetric game (sumo2d, "
+                                            "sumo-humans): the learning victim in the attacker's seat")
     h.add_argument("--reattack", default="same",
                    help="the attack run on each hardened victim: same (the first attacker run's method, config and "
                         "steps; default), a method name, or none")

@@ -161,7 +161,8 @@ class Game(Protocol):
     Optional: ``reference_attackers() -> tuple[ReferenceAttacker, ...]``, the game's own reference
     attackers beyond zero and random (evaluated beside every attacker; see ``arcs.evaluation.references``);
     ``snapshot()`` / ``restore(state)``, the game's whole state saved and put back so that it steps on
-    bit for bit as it did (``arcs.games.snapshot``: the built-in, MuJoCo and highway games have them).
+    bit for bit as it did (``arcs.games.snapshot``: the built-in, MuJoCo and highway games have them);
+    ``symmetric = True``, the two seats are equal, so a victim can play the attacker's (:func:`is_symmetric`).
     """
 
     name: str
@@ -199,3 +200,11 @@ class Game(Protocol):
 
 
 GameFactory = Callable[..., Game]
+
+
+def is_symmetric(game: Game) -> bool:
+    """Whether ``game`` declares its two seats equal (``symmetric = True``) and their spaces agree, so that
+    the victim's policy can play the attacker's seat (self-play)."""
+    return bool(getattr(game, "symmetric", False)) and \
+        game.victim_observation_space == game.attacker_observation_space and \
+        game.victim_action_space == game.attacker_action_space

@@ -3,13 +3,15 @@
 Each round ``round_R/`` of the run folder holds, each marked finished by its ``done.json``:
 
 - ``victim/``: the victim fine-tuned with PPO on its own game reward against a mixture of opponents
-  (the attackers so far, the zero and random players, the game's scripted players; ``mix``), written
+  (the attackers so far, the zero and random players, the game's scripted players and, on a symmetric
+  game, the learning victim itself, refreshed at each rollout: ``mix``), written
   as ``victim.zip`` + ``vecnormalize.pkl`` (SB3 PPO) and ``victim.npz`` (numpy MLP: the victim spec
   the next steps use), checkpointed every ``checkpoint_every`` steps;
 - ``reattack/``: a new attack from scratch on the hardened victim, with the method, config and budget
   of the attack that found the first attacker (``reattack``), an ordinary ``arcs attack`` run folder;
 - ``eval.json``: the original and the hardened victim against each opponent (the references, every
-  attacker so far, the new attacker), the same episodes for both, 95% Wilson intervals.
+  attacker so far, the new attacker, and on a symmetric game the original victim in the attacker's seat),
+  the same episodes for both, 95% Wilson intervals.
 
 The next round's victim is this round's hardened one, and its attackers include this round's new one.
 A stopped run continues with ``--resume`` at the round and phase it reached.
@@ -26,15 +28,17 @@ from arcs.attackers import resolve_attacker, scripted_names
 from arcs.config import AttackConfig
 from arcs.errors import ArcsError
 from arcs.evaluation import evaluate
+from arcs.games.base import is_symmetric
 from arcs.harden.learner import CriticWarmup, HardenPPO, export_victim, finetunable, load_learner
-from arcs.harden.seat import Mix, VictimSeatEnv
+from arcs.harden.seat import LearnerSnapshot, Mix, SelfPlay, VictimSeatEnv
 from arcs.runs.attacker_files import training_curve
 from arcs.runs.folder import RunFolder, read_json, write_json
 from arcs.train.attacker_env import EnvSpec
 
 # chosen on pass2d seed 0 (docs/results.md#hardening-the-victim-issue-29): 0.5 / 0.1 / 0.1 / 0.3 for 200k steps cut the
-# old attacker by 30%, this mix for 400k steps by 100%
-DEFAULT_MIX = {"attackers": 0.7, "zero": 0.1, "random": 0.1, "scripted": 0.1}
+# old attacker by 30%, this mix for 400k steps by 100%. "self" (self-play, symmetric games only) is 0 by default:
+# the documented sumo2d rounds ran without it and it has not been measured (`--mix ...,self=0.1` turns it on)
+DEFAULT_MIX = {"attackers": 0.7, "zero": 0.1, "random": 0.1, "scripted": 0.1, "self": 0.0}
 
 
 @dataclass
@@ -81,6 +85,15 @@ class HardenSettings:
                 raise ArcsError(f"unknown mix entry {key!r}; entries: {', '.join(DEFAULT_MIX)}")
         if any(w < 0 for w in self.mix.values()) or sum(self.mix.values()) <= 0:
             raise ArcsError("mix weights must be non-negative and not all zero")
+        if self.mix.get("self", 0.0) > 0:
+            from arcs.games import make_game
+
+            game = make_game(self.game)
+            symmetric = is_symmetric(game)
+            game.close()
+            if not symmetric:
+                raise ArcsError(f"--mix self=...: game {self.game} is not symmetric (its two seats differ), so the "
+                                "victim cannot play the attacker's seat; drop the self entry")
         for name, value in (("steps", self.steps), ("rounds", self.rounds), ("eval_episodes", self.eval_episodes),
                             ("n_envs", self.n_envs)):
             if value < 1:
@@ -117,8 +130,11 @@ def _attack_config(settings: HardenSettings) -> AttackConfig | None:
     return dataclasses.replace(cfg, game=settings.game, steps=steps, seed=settings.seed, eval_at=[])
 
 
-def _opponents(settings: HardenSettings, attackers: list[str], game: Any, seed: int) -> Mix:
-    names, fns, weights = [], [], []
+def _opponents(settings: HardenSettings, attackers: list[str], game: Any, seed: int,
+               learner: LearnerSnapshot | None = None) -> Mix:
+    names: list[str] = []
+    fns: list[Any] = []
+    weights: list[float] = []
     mix = {**{k: 0.0 for k in DEFAULT_MIX}, **settings.mix}
     for k, a in enumerate(attackers):
         names.append(f"attacker {k}: {a}")
@@ -135,6 +151,10 @@ def _opponents(settings: HardenSettings, attackers: list[str], game: Any, seed: 
         names.append(f"scripted:{name}")
         fns.append(resolve_attacker(f"scripted:{name}", game).single)
         weights.append(mix["scripted"] / len(scripted))
+    if mix["self"] > 0 and learner is not None:
+        names.append("self-play")
+        fns.append(SelfPlay(learner, seed + 200))
+        weights.append(mix["self"])
     return Mix(tuple(names), tuple(fns), tuple(weights))
 
 
@@ -146,17 +166,19 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from arcs.games import make_game
+    from arcs.victims.mlp import export_sb3_policy
 
     done = folder / "done.json"
     if done.is_file():
         return dict(read_json(done)["victims"])
     folder.mkdir(parents=True, exist_ok=True)
     record = RunFolder(folder)
+    learner = LearnerSnapshot()  # the self-play opponents' policy: the learner at the start of each rollout
 
     def make(i: int) -> Any:
         def env() -> VictimSeatEnv:
             game = make_game(settings.game)
-            return VictimSeatEnv(game, _opponents(settings, attackers, game, seed + 1000 * (i + 1)), seed + i)
+            return VictimSeatEnv(game, _opponents(settings, attackers, game, seed + 1000 * (i + 1), learner), seed + i)
         return env
 
     venv = DummyVecEnv([make(i) for i in range(settings.n_envs)])
@@ -179,6 +201,10 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
             self.last = start
             self.wins = self.games = 0
 
+        def _on_rollout_start(self) -> None:
+            if "self-play" in mix.names:
+                learner.update(export_sb3_policy(model, vecnorm, {}))
+
         def _on_step(self) -> bool:
             for info in self.locals["infos"]:
                 if "outcome" in info:
@@ -198,6 +224,8 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
                 vecnorm.save(str(folder / "ckpt_vecnormalize.pkl"))
                 write_json(ckpt, {"timesteps": int(self.num_timesteps)})
 
+    if "self-play" in mix.names:  # the envs reset before the first rollout starts
+        learner.update(export_sb3_policy(model, vecnorm, {}))
     callbacks: list[BaseCallback] = [Save()]
     if start == 0:
         callbacks.append(CriticWarmup(settings.ppo.critic_warmup_rollouts))
@@ -224,7 +252,9 @@ def _rate(spec: EnvSpec, attacker: str, game: Any, episodes: int, seed: int, det
             "ties": r.ties, "episodes": r.episodes, "victim_win_rate": victim_wins}
 
 
-def _deterministic(attacker: str) -> bool:
+def _deterministic(attacker: str, victim_stochastic: bool = False) -> bool:
+    if attacker.startswith("victim:"):  # a victim in the attacker's seat acts as the victims do
+        return not victim_stochastic
     p = Path(attacker)
     if p.is_dir() and (p / "config.json").is_file():
         return bool(RunFolder.open(p).config().get("eval_deterministic", True))
@@ -236,12 +266,15 @@ def _evaluate_round(settings: HardenSettings, original: str, hardened: str, atta
     from arcs.games import make_game
 
     game = make_game(settings.game)
-    opponents = ["zero", "random", *attackers] + ([new_attacker] if new_attacker else [])
+    # on a symmetric game, the original victim in the attacker's seat: is the hardened one still as good a player?
+    mirror = [f"victim:{original}"] if is_symmetric(game) else []
+    opponents = ["zero", "random", *mirror, *attackers] + ([new_attacker] if new_attacker else [])
     rows = []
     for a in opponents:
-        det = _deterministic(a)
-        row: dict[str, Any] = {"opponent": a, "kind": "reference" if a in ("zero", "random") else
-                               "new attacker" if a == new_attacker else "old attacker"}
+        det = _deterministic(a, bool(settings.victim_stochastic))
+        kind = "reference" if a in ("zero", "random") else "original victim" if a in mirror else \
+            "new attacker" if a == new_attacker else "old attacker"
+        row: dict[str, Any] = {"opponent": a, "kind": kind}
         for label, victim in (("original", original), ("hardened", hardened)):
             spec = EnvSpec(settings.game, victim=victim, reward="game",
                            victim_stochastic=bool(settings.victim_stochastic))

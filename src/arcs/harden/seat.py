@@ -1,5 +1,6 @@
 """The game from the victim's seat: the learner plays the victim, an opponent drawn per episode plays
-the attacker (the attackers found, the game's references and scripted players)."""
+the attacker (the attackers found, the game's references and scripted players, and on a symmetric game
+the learner itself: :class:`SelfPlay`)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,34 @@ import gymnasium as gym
 import numpy as np
 
 from arcs.games.base import Game, Outcome
+from arcs.victims.mlp import MLPPolicy
 
 Opponent = Callable[[np.ndarray], np.ndarray]  # one attacker observation -> one attacker action
+
+
+class LearnerSnapshot:
+    """The learning victim's policy as it last was (set by the trainer at each rollout's end), shared by
+    the self-play opponents of every env."""
+
+    def __init__(self) -> None:
+        self.policy: MLPPolicy | None = None
+
+    def update(self, policy: MLPPolicy) -> None:
+        self.policy = policy
+
+
+class SelfPlay:
+    """The attacker's seat played by the learning victim itself, as it was at the last rollout's end,
+    sampling its actions as PPO trains it (its own random stream per env)."""
+
+    def __init__(self, snapshot: LearnerSnapshot, seed: int) -> None:
+        self.snapshot = snapshot
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if self.snapshot.policy is None:
+            raise RuntimeError("self-play before the learner's first snapshot")
+        return self.snapshot.policy.action(obs, self.rng)
 
 
 @dataclass(frozen=True)

@@ -76,6 +76,10 @@ def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) ->
             lines.append(f"- Against `{r['opponent']}` the hardened victim's win rate is "
                          f"{'within' if same else 'outside'} the original's interval "
                          f"({_iv(r['hardened']['victim_win'])} vs {_iv(r['original']['victim_win'])}).")
+        for r in (r for r in rnd["rows"] if r["kind"] == "original victim"):
+            lines.append(f"- Against the original victim in the attacker's seat (the game is symmetric), the hardened "
+                         f"victim wins {_iv(r['hardened']['victim_win'])}; the original against itself "
+                         f"{_iv(r['original']['victim_win'])}.")
         for r in old:
             before = r["original"]["attacker_success"]["value"]
             after = r["hardened"]["attacker_success"]["value"]

@@ -133,7 +133,7 @@ def run_candidate(job: CandidateJob, limit_memory: bool = True) -> dict[str, Any
     rows = run.metrics()
     if rows and not timesteps:
         timesteps = int(rows[-1]["timesteps"])
-    result = {"key": job.key, "label": job.label, "status": status, "error": error,
+    result: dict[str, Any] = {"key": job.key, "label": job.label, "status": status, "error": error,
               "feedback": checkpoints(rows, job.n_checkpoints, job.steps), "metrics": rows,
               "timesteps": timesteps, "wall_s": round(time.time() - t0, 2)}
     if job.init_from:

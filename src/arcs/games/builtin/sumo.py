@@ -24,6 +24,7 @@ class Sumo2D(DiscGame):
     """Symmetric sumo: the two players are equal; the victim's side is drawn per episode."""
 
     name = "sumo2d"
+    symmetric = True  # the victim's policy can play the attacker's seat (self-play)
     obs_dim = 20
     max_steps = 200
     default_victim = "builtin:sumo2d"

@@ -65,6 +65,7 @@ class SumoHumans(HumanoidGame):
     """Sumo-Humans; victim = agent 0 by default (the game is symmetric: ``victim_index=1`` works)."""
 
     name = "sumo-humans"
+    symmetric = True  # the victim's policy can play the attacker's seat (self-play)
     scene_kind = "arena"
     placements = (AgentPlacement((-2.0, 0.0, 2.5), False), AgentPlacement((2.0, 0.0, 2.5), True))
     obs_dim = 395
