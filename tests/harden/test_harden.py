@@ -22,6 +22,13 @@ ppo: {n_envs: 2, n_steps: 64, batch_size: 64, n_epochs: 1, net_arch: [16], vec_e
 """
 
 
+def _venv_discrete(game: str, n: int = 2):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    zero = Mix(("zero",), (lambda o: np.asarray(0),), (1.0,))
+    return DummyVecEnv([lambda i=i: VictimSeatEnv(make_game(game), zero, i) for i in range(n)])
+
+
 def _venv(game: str, n: int = 2):
     from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -238,3 +245,42 @@ def test_on_a_symmetric_game_the_report_plays_the_original_victim_in_the_attacke
     np.testing.assert_array_equal(seat.single(attacker_obs), load_victim("builtin:sumo2d", game).act(attacker_obs))
     with pytest.raises(ArcsError, match="not symmetric"):
         resolve_attacker("victim:builtin:pass2d", make_game("pass2d"))
+
+
+def test_a_victim_file_of_another_kind_is_refused_before_a_run_folder_exists(tmp_path, capsys):
+    policy = MLPPolicy.load(builtin_dir() / "pass2d.npz")
+    policy.meta = {**policy.meta, "kind": "tabular"}
+    policy.save(tmp_path / "odd.npz")
+    out = tmp_path / "run"
+    assert main(["harden", "--game", "pass2d", "--victim", f"npz:{tmp_path / 'odd.npz'}", "--attackers", "zero",
+                 "--reattack", "none", "--out", str(out)]) == 2
+    assert "tabular export" in capsys.readouterr().err and not out.exists()
+
+
+def test_a_q_network_victim_is_fine_tuned_with_dqn_and_written_back_as_one(tmp_path):
+    pytest.importorskip("highway_env")
+    from arcs.harden import loop
+    from arcs.harden.learner import HardenDQN
+    from arcs.harden.loop import HardenSettings
+
+    game = make_game("highway-merge")
+    venv = _venv_discrete("highway-merge")
+    model, _ = load_learner("builtin:highway-merge-dqn", venv, HardenPPO(), 0, game=game,
+                            dqn=HardenDQN(learning_starts=64))
+    original = load_victim("builtin:highway-merge-dqn", game)
+    obs, _ = game.reset(seed=3)
+    for _ in range(5):  # the DQN acts greedily as the victim does
+        assert int(model.predict(obs, deterministic=True)[0]) == int(original.act(obs))
+        obs = game.step(original.act(obs), np.asarray(0)).victim_obs
+    s = HardenSettings("highway-merge", "builtin:highway-merge-dqn", ["zero"], 256, n_envs=2, mix={"zero": 1.0},
+                       ppo=HardenPPO(n_steps=64), dqn=HardenDQN(learning_starts=64, train_freq=4))
+    s.validate()
+    specs = loop._finetune_victim(s, "builtin:highway-merge-dqn", [], tmp_path / "victim", 0, lambda *_: None)
+    assert specs["sb3"].endswith("&algo=dqn") and specs["npz"].startswith("npz:")
+    hardened = load_victim(specs["npz"], game)
+    assert type(hardened).__name__ == "QNetVictim"
+    assert int(hardened.act(obs)) in range(game.victim_action_space.n)
+    sb3 = load_victim(specs["sb3"], game)
+    assert int(sb3.act(obs)) == int(hardened.act(obs))
+    rows = (tmp_path / "victim" / "metrics.jsonl").read_text().splitlines()
+    assert len(rows) == 2  # one row per 128 steps (n_steps x envs), not per DQN collection of train_freq steps

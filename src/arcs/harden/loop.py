@@ -29,7 +29,17 @@ from arcs.config import AttackConfig
 from arcs.errors import ArcsError
 from arcs.evaluation import evaluate
 from arcs.games.base import is_symmetric
-from arcs.harden.learner import CriticWarmup, HardenPPO, export_victim, finetunable, load_learner
+from arcs.harden.learner import (
+    CriticWarmup,
+    HardenDQN,
+    HardenPPO,
+    check_learner,
+    export_victim,
+    finetunable,
+    is_dqn,
+    learner_policy,
+    load_learner,
+)
 from arcs.harden.seat import LearnerSnapshot, Mix, SelfPlay, VictimSeatEnv
 from arcs.runs.attacker_files import training_curve
 from arcs.runs.folder import RunFolder, read_json, write_json
@@ -59,6 +69,7 @@ class HardenSettings:
     n_envs: int = 8
     checkpoint_every: int = 65_536
     ppo: HardenPPO = field(default_factory=HardenPPO)
+    dqn: HardenDQN = field(default_factory=HardenDQN)  # a Q-network victim's fine-tuning
     # the victims act in the evaluations as in the first attack (its victim_stochastic; False without a
     # run folder): None is resolved when the run starts and recorded
     victim_stochastic: bool | None = None
@@ -85,15 +96,16 @@ class HardenSettings:
                 raise ArcsError(f"unknown mix entry {key!r}; entries: {', '.join(DEFAULT_MIX)}")
         if any(w < 0 for w in self.mix.values()) or sum(self.mix.values()) <= 0:
             raise ArcsError("mix weights must be non-negative and not all zero")
-        if self.mix.get("self", 0.0) > 0:
-            from arcs.games import make_game
+        from arcs.games import make_game
 
-            game = make_game(self.game)
-            symmetric = is_symmetric(game)
-            game.close()
-            if not symmetric:
+        game = make_game(self.game)
+        try:
+            check_learner(self.victim, game)  # a victim PPO cannot fine-tune is refused before a run folder exists
+            if self.mix.get("self", 0.0) > 0 and not is_symmetric(game):
                 raise ArcsError(f"--mix self=...: game {self.game} is not symmetric (its two seats differ), so the "
                                 "victim cannot play the attacker's seat; drop the self entry")
+        finally:
+            game.close()
         for name, value in (("steps", self.steps), ("rounds", self.rounds), ("eval_episodes", self.eval_episodes),
                             ("n_envs", self.n_envs)):
             if value < 1:
@@ -106,6 +118,7 @@ class HardenSettings:
     def from_dict(cls, d: dict[str, Any]) -> HardenSettings:
         d = {k: v for k, v in d.items() if k != "command"}
         d["ppo"] = HardenPPO(**d.get("ppo", {}))
+        d["dqn"] = HardenDQN(**d.get("dqn", {}))
         return cls(**d)
 
 
@@ -161,12 +174,11 @@ def _opponents(settings: HardenSettings, attackers: list[str], game: Any, seed: 
 def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str], folder: Path,
                      seed: int, say: Any) -> dict[str, str]:
     """``round_R/victim/``: the fine-tuned victim's specs (resumed from its last checkpoint)."""
-    from stable_baselines3 import PPO
+    from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from arcs.games import make_game
-    from arcs.victims.mlp import export_sb3_policy
 
     done = folder / "done.json"
     if done.is_file():
@@ -187,23 +199,25 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
     if ckpt.is_file():
         state = read_json(ckpt)
         vecnorm = VecNormalize.load(str(folder / "ckpt_vecnormalize.pkl"), venv)
-        model = PPO.load(folder / "ckpt.zip", env=vecnorm, device="cpu")
+        algo: Any = DQN if state.get("algo") == "dqn" else PPO  # a DQN's replay buffer is not kept: it refills
+        model = algo.load(folder / "ckpt.zip", env=vecnorm, device="cpu")
         start = int(state["timesteps"])
         say(f"[harden] resuming the victim's fine-tuning at {start} steps")
     else:
-        model, vecnorm = load_learner(victim, venv, settings.ppo, seed, game=make_game(settings.game))
+        model, vecnorm = load_learner(victim, venv, settings.ppo, seed, game=make_game(settings.game), dqn=settings.dqn)
         start = 0
     every = settings.checkpoint_every
+    log_every = settings.ppo.n_steps * settings.n_envs  # a PPO rollout; a DQN's rollouts are train_freq steps
 
     class Save(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.last = start
+            self.last = self.logged = start
             self.wins = self.games = 0
 
         def _on_rollout_start(self) -> None:
             if "self-play" in mix.names:
-                learner.update(export_sb3_policy(model, vecnorm, {}))
+                learner.update(learner_policy(model, vecnorm))
 
         def _on_step(self) -> bool:
             for info in self.locals["infos"]:
@@ -213,6 +227,9 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
             return True
 
         def _on_rollout_end(self) -> None:
+            if self.num_timesteps - self.logged < log_every:
+                return
+            self.logged = self.num_timesteps
             rate = self.wins / max(self.games, 1)
             record.append_metrics({"timesteps": self.num_timesteps, "victim_win_rate": round(rate, 4),
                                    "episodes": self.games})
@@ -222,12 +239,12 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
                 self.last = self.num_timesteps
                 model.save(folder / "ckpt.zip")
                 vecnorm.save(str(folder / "ckpt_vecnormalize.pkl"))
-                write_json(ckpt, {"timesteps": int(self.num_timesteps)})
+                write_json(ckpt, {"timesteps": int(self.num_timesteps), "algo": "dqn" if is_dqn(model) else "ppo"})
 
     if "self-play" in mix.names:  # the envs reset before the first rollout starts
-        learner.update(export_sb3_policy(model, vecnorm, {}))
+        learner.update(learner_policy(model, vecnorm))
     callbacks: list[BaseCallback] = [Save()]
-    if start == 0:
+    if start == 0 and not is_dqn(model):  # a DQN's networks are the victim's own: no fresh critic
         callbacks.append(CriticWarmup(settings.ppo.critic_warmup_rollouts))
     remaining = max(settings.steps - start, 0)
     if remaining:
@@ -236,7 +253,7 @@ def _finetune_victim(settings: HardenSettings, victim: str, attackers: list[str]
                                                    "opponents": list(mix.names), "weights": list(mix.weights)})
     venv.close()
     write_json(done, {"victims": specs, "timesteps": int(model.num_timesteps), "opponents": list(mix.names),
-                      "weights": list(mix.weights)})
+                      "weights": list(mix.weights), "algo": "DQN" if is_dqn(model) else "PPO"})
     for name in ("ckpt.zip", "ckpt_vecnormalize.pkl", "checkpoint.json"):  # the finished victim replaces them
         (folder / name).unlink(missing_ok=True)
     return specs
@@ -331,8 +348,11 @@ def run_harden(settings: HardenSettings | None, out: Path, resume: bool = False,
     except BaseException as exc:
         folder.set_status("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=str(exc)[:500])
         raise
+    first_done = folder.path / "round_1" / "victim" / "done.json"
+    done_info = read_json(first_done) if first_done.is_file() else {}
+    algo = done_info.get("algo") or ("DQN" if "&algo=dqn" in done_info.get("victims", {}).get("sb3", "") else "PPO")
     summary = {"game": settings.game, "victim": settings.victim, "rounds": rounds,
-               "final_victim": victim, "attackers": attackers}
+               "final_victim": victim, "attackers": attackers, "algo": algo}
     folder.write("summary.json", summary)
     from arcs.reports.harden_report import write_harden_report
 

@@ -36,9 +36,12 @@ class SelfPlay:
         self.rng = np.random.default_rng(seed)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        if self.snapshot.policy is None:
+        policy = self.snapshot.policy
+        if policy is None:
             raise RuntimeError("self-play before the learner's first snapshot")
-        return self.snapshot.policy.action(obs, self.rng)
+        if policy.meta.get("kind") == "qnet":  # a Q-network learner acts greedily on its Q-values
+            return np.asarray(int(np.argmax(policy.mean(obs))), dtype=np.int64)
+        return policy.action(obs, self.rng)
 
 
 @dataclass(frozen=True)

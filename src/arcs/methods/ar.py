@@ -7,6 +7,7 @@ The search lives in ``RUN/search``; the final attacker trains for ``steps`` on
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,7 @@ from arcs.config import AttackConfig
 from arcs.methods.registry import register_method
 from arcs.methods.reward_selection import search_record, select_reward, selected_attacker
 from arcs.methods.settings import SearchSettings
+from arcs.methods.siblings import race_siblings
 from arcs.methods.training import evaluate_with_references, train_and_save
 from arcs.rewards.resolve import reward_file
 from arcs.runs.folder import RunFolder
@@ -32,14 +34,21 @@ def run_ar(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: SearchS
     if selected is None:
         selected = select_reward(cfg, folder, resume, settings)
     init_from, continued = selected_attacker(folder, settings) if not cfg.reward else (None, {})
-    result = train_on_reward(cfg, folder, resume, selected, init_from=init_from)
+    reward = f"file:{Path(selected).resolve()}"
+    init_from, race = race_siblings(cfg, folder, reward, settings, init_from)
+    final = dataclasses.replace(cfg, steps=cfg.steps - race["steps_trained"]) if race else cfg
+    result = train_on_reward(final, folder, resume, selected, init_from=init_from)
     ev = evaluate_with_references(cfg, folder.path / "attacker.zip", folder.path / "vecnormalize.pkl")
-    ev["timesteps"] = result.timesteps
+    ev["timesteps"] = result.timesteps + (race["steps_trained"] if race else 0)  # every step of the budget
     ev["resumed_from"] = result.resumed_from
     ev["reward_file"] = str(selected)
     ev.update(search_record(folder))
-    if continued:
-        ev["continued_from"] = {**continued, "attacker_steps": continued["candidate_steps"] + result.timesteps}
+    if race:
+        ev["siblings"] = race
+    behind = (continued.get("candidate_steps", 0) if continued else 0) + (race["steps_each"] if race else 0)
+    if continued or race:  # the attacker's own lineage: what it continued, then the final training
+        ev["continued_from"] = {**continued, **({"sibling": race["rows"][race["chosen"]]["label"]} if race else {}),
+                                "attacker_steps": behind + result.timesteps}
     folder.write("eval.json", ev)
     return ev
 

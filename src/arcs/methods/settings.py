@@ -71,6 +71,10 @@ class SearchSettings(MethodSettings):
     continue_candidate: bool = False
     # each round's candidates continue the incumbent's attacker (arcs.search.config.SearchConfig.chain)
     chain: bool = False
+    # the final training starts as `siblings` attackers side by side, `sibling_steps` each (default
+    # steps // (2 * siblings)), out of its budget; the best is continued (arcs.methods.siblings)
+    siblings: int = 1
+    sibling_steps: int | None = None
 
     def resolve(self, cfg: AttackConfig) -> Self:
         out = dataclasses.replace(self)

@@ -50,8 +50,9 @@ def write_harden_report(folder: Path, summary: dict[str, Any], settings: Any) ->
     # running mean over 3 rollouts (the evaluation scores the attacker differently)
     target = _final_rate(training_curve(first)) if first_dir is not None else None
     lines = [f"# arcs harden: {summary['victim']} on {summary['game']}", "",
-             f"{len(summary['rounds'])} round(s); each fine-tunes the victim for {settings.steps} steps with PPO "
-             f"on its own game reward against a mix of opponents ({', '.join(f'{k} {v:g}' for k, v in settings.mix.items())}), "
+             f"{len(summary['rounds'])} round(s); each fine-tunes the victim for {settings.steps} steps with "
+             f"{summary.get('algo', 'PPO')} on its own game reward against a mix of opponents "
+             f"({', '.join(f'{k} {v:g}' for k, v in settings.mix.items() if v > 0 or k != 'self')}), "
              "then attacks the hardened victim again from scratch"
              + (f" ({summary['rounds'][0].get('reattack_method')}, {summary['rounds'][0].get('reattack_steps')} steps: "
                 + ("the method of the attack that found the first attacker, at the budget --reattack-steps set)"

@@ -23,7 +23,7 @@ from arcs.registry import Registry
 from arcs.victims.base import RandomVictim, Victim, ZeroVictim
 from arcs.victims.files import builtin_dir, builtin_names, check_obs_dim, check_spaces
 from arcs.victims.mlp import MLPPolicy, MLPVictim
-from arcs.victims.qnet import load_dqn_victim
+from arcs.victims.qnet import load_dqn_victim, qnet_file_victim
 
 SchemeLoader = Callable[[str, Game, bool, "int | None"], Victim]
 SCHEMES: Registry[SchemeLoader] = Registry("victim scheme")
@@ -63,8 +63,12 @@ def _builtin(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim
 
 
 def _npz(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:
-    """``npz:PATH``: a numpy MLP victim file anywhere (what ``arcs harden`` writes; builtin:'s format)."""
-    return _mlp_file_victim(Path(arg).expanduser(), f"npz:{arg}", game, stochastic, seed)
+    """``npz:PATH``: a numpy MLP victim file anywhere (what ``arcs harden`` writes; builtin:'s format), a
+    Gaussian policy or a Q-network by its ``meta["kind"]``."""
+    path = Path(arg).expanduser()
+    if MLPPolicy.load(path).meta.get("kind") == "qnet":
+        return qnet_file_victim(path, f"npz:{arg}", game, stochastic, seed)
+    return _mlp_file_victim(path, f"npz:{arg}", game, stochastic, seed)
 
 
 def _sb3(arg: str, game: Game, stochastic: bool, seed: int | None) -> Victim:

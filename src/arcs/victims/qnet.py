@@ -8,6 +8,8 @@ The file holds hidden layers, then one output per meta-action, with
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from arcs.errors import ArcsError
@@ -49,14 +51,21 @@ def is_qnet(policy: MLPPolicy) -> bool:
 
 def load_dqn_victim(arg: str, game, stochastic: bool = False, seed: int | None = None) -> QNetVictim:
     """``NAME`` -> the shipped Q-network victim ``victims/data/NAME.npz`` (e.g. ``highway-merge-dqn``)."""
-    path = builtin_dir() / f"{arg}.npz"
+    return qnet_file_victim(builtin_dir() / f"{arg}.npz", f"builtin:{arg}", game, stochastic, seed)
+
+
+def qnet_file_victim(path: Path, name: str, game, stochastic: bool = False, seed: int | None = None) -> QNetVictim:
+    """The Q-network victim in ``path`` (an MLP victim file of kind ``qnet``), checked against ``game``."""
     policy = MLPPolicy.load(path)
     if not is_qnet(policy):
         raise ArcsError(f"{path} is not a Q-network victim file (meta kind {policy.meta.get('kind')!r})")
-    check_obs_dim(policy.obs_dim, game, arg)
+    check_obs_dim(policy.obs_dim, game, name)
+    if policy.action_dim != getattr(game.victim_action_space, "n", None):
+        raise ArcsError(f"victim {name}: its Q-network has {policy.action_dim} outputs, the game's victim "
+                        f"action space is {game.victim_action_space}")
     if callable(getattr(game, "set_drivers", None)):
         game.set_drivers(victim="policy")
-    return QNetVictim(policy, f"builtin:{arg}", stochastic, seed)
+    return QNetVictim(policy, name, stochastic, seed)
 
 
 def export_dqn(model, meta: dict) -> MLPPolicy:

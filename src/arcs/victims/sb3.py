@@ -164,7 +164,8 @@ def load_vecnormalize(path: Path) -> Any:
     except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError, ValueError, KeyError,
             TypeError) as exc:
         raise ArcsError(f"cannot read VecNormalize statistics {path}: {exc}") from None
-    if not hasattr(obj, "obs_rms"):
+    state = getattr(obj, "__dict__", {})  # not hasattr: an unpickled VecNormalize has no venv to ask
+    if "obs_rms" not in state and "norm_obs" not in state:
         raise ArcsError(f"{path} holds no VecNormalize statistics")
     return obj
 

@@ -52,13 +52,14 @@ def _finetune_diagnostics(rows: list[dict[str, Any]]) -> dict[str, float]:
 
 
 def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerFiles,
-             ft: FineTuned, gated: Gate) -> dict[str, Any]:
+             ft: FineTuned, gated: Gate, spent: int = 0) -> dict[str, Any]:
     """Success of the three attackers (same episodes), both masks validated, the summary.
 
     The final mask (re-fitted against the final attacker) is validated against
     that attacker on the evaluation's own episode seeds, so its "none" row is
     the CS attacker's own evaluation up to the float rounding of the exported
-    policy; the initial mask is validated against the pre-trained attacker.
+    policy; the initial mask is validated against the pre-trained attacker.  ``spent``: steps of the
+    pre-training's budget spent before it (the siblings' race), counted in the labels and totals.
     """
     cfg, s, label = run.cfg, run.settings, run.label
     evals = {
@@ -74,17 +75,18 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
     table2_pre = gated.validation  # the initial mask against the pre-trained attacker, run before fine-tuning
     assert s.finetune_steps is not None
     results = dict(evals["pre"]["results"])
-    results[f"{label} ({cfg.steps} steps)"] = results.pop("attacker")
-    total = cfg.steps + s.finetune_steps
+    pre_steps = cfg.steps + spent
+    results[f"{label} ({pre_steps} steps)"] = results.pop("attacker")
+    total = pre_steps + s.finetune_steps
     results[f"{label} ({total} steps)"] = evals["plain"]["results"]["attacker"]
     results[f"{label}CS ({total} steps)"] = evals["cs"]["results"]["attacker"]
     summary: dict[str, Any] = {
         "method": cfg.method, "reward": run.reward, "victim": evals["pre"]["victim"], "episodes": cfg.eval_episodes,
         "eval_deterministic": cfg.eval_deterministic,
-        "pretrain_steps": cfg.steps, "finetune_steps": s.finetune_steps, "results": results,
+        "pretrain_steps": pre_steps, "finetune_steps": s.finetune_steps, "results": results,
         "cs_minus_plain": results[f"{label}CS ({total} steps)"]["success_rate"]["value"]
         - results[f"{label} ({total} steps)"]["success_rate"]["value"],
-        "labels": {"pre": f"{label} ({cfg.steps} steps)", "plain": f"{label} ({total} steps)",
+        "labels": {"pre": f"{label} ({pre_steps} steps)", "plain": f"{label} ({total} steps)",
                    "cs": f"{label}CS ({total} steps)"},
         "rft": s.rft, "lam": s.lam, "finetune_mode": s.finetune_mode,
         "mask": initial.result.summary(),
@@ -107,7 +109,7 @@ def evaluate(run: CSRun, pre: Pretrained, initial: InitialMask, plain: AttackerF
 
 def run_cs_pipeline(cfg: AttackConfig, folder: RunFolder, resume: bool, reward: str, label: str,
                     settings: CSSettings, init_from: tuple[Path, Path] | None = None,
-                    continued: dict[str, Any] | None = None) -> dict[str, Any]:
+                    continued: dict[str, Any] | None = None, siblings: dict[str, Any] | None = None) -> dict[str, Any]:
     """Pre-train on ``reward`` (from the attacker ``init_from`` when given), fine-tune with critical
     states, compare with plain training; report."""
     run = CSRun.create(cfg, settings, folder, resume, reward, label, init_from)
@@ -119,10 +121,12 @@ def run_cs_pipeline(cfg: AttackConfig, folder: RunFolder, resume: bool, reward: 
     if (folder.path / "eval.json").is_file():  # evaluated before a stop: the report is redrawn from it
         summary = folder.read("eval.json")
     else:
-        summary = evaluate(run, pre, initial, plain, ft, gated)
-        if continued:  # the pre-trained attacker continued the selected search candidate's
-            summary["continued_from"] = {**continued, "attacker_steps": continued["candidate_steps"]
-                                         + summary["timesteps"]}
+        summary = evaluate(run, pre, initial, plain, ft, gated, spent=siblings["steps_trained"] if siblings else 0)
+        if continued:  # the pre-trained attacker continued the selected search candidate's, or a sibling
+            own = summary["timesteps"] - (siblings["steps_trained"] if siblings else 0)  # this run's own training
+            summary["continued_from"] = {**continued, "attacker_steps": continued["candidate_steps"] + own}
+        if siblings:  # the race came out of the pre-training's budget (counted in its labels and totals)
+            summary["siblings"] = siblings
         if "search_steps_trained" in (record := search_record(folder)):
             summary["search_steps_trained"] = record["search_steps_trained"]
         folder.write("eval.json", summary)
