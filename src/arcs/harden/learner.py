@@ -138,14 +138,20 @@ def load_learner(spec: str, venv: VecEnv, ppo: HardenPPO, seed: int, game: Any =
     net: Any = model.policy
     linears: list[Any] = [m for m in net.mlp_extractor.policy_net if isinstance(m, torch.nn.Linear)]
     linears.append(net.action_net)
+    _copy_layers(linears, policy, f"victim {spec!r}")
+    with torch.no_grad():
+        net.log_std.copy_(torch.as_tensor(policy.log_std, dtype=torch.float32))
+    return model, vecnorm
+
+
+def _copy_layers(linears: list[Any], policy: MLPPolicy, what: str) -> None:
+    """Load ``policy``'s layers into the torch ``linears`` (the file's shapes)."""
     if len(linears) != len(policy.weights):  # pragma: no cover - the shapes come from the file
-        raise ArcsError(f"victim {spec!r}: {len(policy.weights)} layers, the PPO actor has {len(linears)}")
+        raise ArcsError(f"{what}: {len(policy.weights)} layers in the file, {len(linears)} in the learner")
     with torch.no_grad():
         for lin, (w, b) in zip(linears, policy.weights, strict=True):
             lin.weight.copy_(torch.as_tensor(w.T, dtype=torch.float32))
             lin.bias.copy_(torch.as_tensor(b, dtype=torch.float32))
-        net.log_std.copy_(torch.as_tensor(policy.log_std, dtype=torch.float32))
-    return model, vecnorm
 
 
 def _dqn(venv: VecEnv, dqn: HardenDQN, seed: int, hidden: list[int]) -> Any:
@@ -166,13 +172,7 @@ def _qnet_learner(policy: MLPPolicy, venv: VecEnv, dqn: HardenDQN, seed: int) ->
     vecnorm = VecNormalize(venv, norm_obs=False, norm_reward=False, gamma=dqn.gamma)
     model = _dqn(vecnorm, dqn, seed, [int(w.shape[1]) for w, _ in policy.weights[:-1]])
     for net in (model.q_net.q_net, model.q_net_target.q_net):
-        linears = [m for m in net if isinstance(m, torch.nn.Linear)]
-        if len(linears) != len(policy.weights):  # pragma: no cover - the shapes come from the file
-            raise ArcsError(f"the Q-network victim has {len(policy.weights)} layers, the DQN {len(linears)}")
-        with torch.no_grad():
-            for lin, (w, b) in zip(linears, policy.weights, strict=True):
-                lin.weight.copy_(torch.as_tensor(w.T, dtype=torch.float32))
-                lin.bias.copy_(torch.as_tensor(b, dtype=torch.float32))
+        _copy_layers([m for m in net if isinstance(m, torch.nn.Linear)], policy, "the Q-network victim")
     return model, vecnorm
 
 
