@@ -40,6 +40,31 @@ class CountingOffline(OfflineBackend):
 
 
 @pytest.mark.slow
+def test_a_search_interrupted_by_ctrl_c_trains_the_interrupted_candidates_again(tmp_path):
+    from arcs.runs.executors import interrupted
+
+    out = tmp_path / "search"
+    cmd = [sys.executable, "-m", "arcs", "search", "--game", "pass2d", "--llm", "offline", "--rounds", "1",
+           "--candidates", "2", "--steps", "20000", "--seed", "3", "--workers", "2", "--out", str(out), *TINY]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    marker = out / "round_1" / "candidate_1" / "train" / "metrics.jsonl"  # both candidates training
+    t0 = time.time()
+    while not marker.exists() and proc.poll() is None and time.time() - t0 < 150:
+        time.sleep(0.2)
+    assert marker.exists(), proc.stderr.read().decode()[-2000:] if proc.poll() is not None else "too slow"
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends to the whole process group
+    assert proc.wait(timeout=120) != 0
+    for k in (0, 1):  # an interrupted candidate did not fail: it leaves no verdict behind
+        assert not (out / "round_1" / f"candidate_{k}" / "result.json").exists()
+    res = run_search(SearchConfig(workers=2), out, resume=True, backend=OfflineBackend(), log=None)
+    summary = json.loads((out / "summary.json").read_text())
+    assert [c["status"] for r in summary["rounds"] for c in r["candidates"]] == ["ok", "ok"]
+    assert res.selected.is_file()
+    old = {"status": "failed", "error": "round 1 candidate 0: worker failed: KeyboardInterrupt: ", "feedback": []}
+    assert interrupted(old) and not interrupted({**old, "error": "bad code"}) and not interrupted(None)
+
+
+@pytest.mark.slow
 def test_offline_search_killed_and_resumed(tmp_path):
     out = tmp_path / "search"
     cmd = [sys.executable, "-m", "arcs", "search", "--game", "pass2d", "--llm", "offline", "--rounds", "2",

@@ -60,7 +60,8 @@ def _race(cfg: AttackConfig, race_dir: Path, reward: str, settings: SearchSettin
     from arcs.llm.base import CandidateView
     from arcs.llm.offline import score
     from arcs.methods.training import env_spec
-    from arcs.runs.executors import make_executor
+    from arcs.runs.executors import interrupted, make_executor
+    from arcs.runs.folder import read_json
     from arcs.search.loop import separation
     from arcs.search.trainer import CandidateJob
     from arcs.train.shards import usable_cores
@@ -71,7 +72,7 @@ def _race(cfg: AttackConfig, race_dir: Path, reward: str, settings: SearchSettin
     start = (str(init_from[0]), str(init_from[1])) if init_from else None
     jobs = [CandidateJob(f"s{k}", f"sibling {k}", spec, ppo, each, cfg.seed + SEED_STRIDE * k,
                          str(race_dir / f"s{k}"), init_from=start) for k in range(k_all)]
-    todo = [j for j in jobs if not j.result_path.is_file()]
+    todo = [j for j in jobs if not j.result_path.is_file() or interrupted(read_json(j.result_path))]
     log(f"[siblings] {k_all} attackers side by side, {each} steps each, the best continued for "
         f"{cfg.steps - k_all * each} more ({len(jobs) - len(todo)} finished before)")
     if todo:

@@ -69,8 +69,17 @@ class Executor(Protocol):
 def _entry(job: Job) -> None:
     try:
         job()
+    except KeyboardInterrupt:  # the run was interrupted, the job did not fail: no verdict, so a resume redoes it
+        raise SystemExit(130) from None
     except BaseException as exc:  # noqa: BLE001 - leave a result behind whatever happened
         write_json(job.result_path, job.failed(f"{job.label}: worker failed: {type(exc).__name__}: {exc}"))
+
+
+def interrupted(result: dict[str, Any] | None) -> bool:
+    """Whether a job's ``result.json`` only records that its run was interrupted (written by versions before
+    interrupted jobs left no verdict): such a job is to be run again, not counted as failed."""
+    return bool(result) and result.get("status") == "failed" and \
+        "worker failed: KeyboardInterrupt" in str(result.get("error", ""))
 
 KILL_GRACE_S = 30.0  # a candidate stops itself at its budget; the executor kills it this much later
 
@@ -130,6 +139,8 @@ def _read_verdict(job: Job, exitcode: int | None, wall_s: float) -> dict[str, An
     p = Path(job.result_path)
     if p.is_file():
         return read_json(p)
+    if exitcode == 130:  # the job stopped on an interrupt (see _entry): so does the run
+        raise KeyboardInterrupt
     why = f"exit code {exitcode}" if exitcode is None or exitcode >= 0 else f"signal {-exitcode}"
     res = job.failed(f"{job.label}: the training process died without a verdict ({why}; out of memory?)", wall_s)
     write_json(p, res)

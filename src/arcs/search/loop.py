@@ -33,7 +33,7 @@ from arcs.llm.parsing import ParseError, extract_code, parse_choice
 from arcs.llm.prompts import PromptBuilder, Templates
 from arcs.llm.registry import make_backend
 from arcs.rewards.sandbox.policy import in_process_allowed, unsafe_in_process
-from arcs.runs.executors import Executor, make_executor
+from arcs.runs.executors import Executor, interrupted, make_executor
 from arcs.runs.folder import RunFolder, package_versions, write_json
 from arcs.search.config import SearchConfig
 from arcs.search.feedback import as_markdown, final_win_rate
@@ -228,7 +228,7 @@ class RewardSearch:
             if c.code is None:
                 continue
             saved = self.folder.read(cdir / "result.json")
-            if saved is not None:
+            if saved is not None and not interrupted(saved):
                 c.result = saved
                 continue
             spec = EnvSpec(self.cfg.game, self.cfg.victim, reward=f"file:{(cdir / 'reward.py').resolve()}",
