@@ -78,8 +78,9 @@ def _entry(job: Job) -> None:
 def interrupted(result: dict[str, Any] | None) -> bool:
     """Whether a job's ``result.json`` only records that its run was interrupted (written by versions before
     interrupted jobs left no verdict): such a job is to be run again, not counted as failed."""
-    return bool(result) and result.get("status") == "failed" and \
-        "worker failed: KeyboardInterrupt" in str(result.get("error", ""))
+    if not result:
+        return False
+    return result.get("status") == "failed" and "worker failed: KeyboardInterrupt" in str(result.get("error", ""))
 
 KILL_GRACE_S = 30.0  # a candidate stops itself at its budget; the executor kills it this much later
 
