@@ -24,8 +24,9 @@ import numpy as np
 
 from arcs.errors import ArcsError
 from arcs.games.builtin.scripted import SCRIPTED
+from arcs.games.masks import first_legal, mask_size
 from arcs.runs.attacker_files import run_attacker
-from arcs.victims.base import sample_uniform
+from arcs.victims.base import random_action
 
 SingleAttacker = Callable[[np.ndarray], np.ndarray]  # one observation -> one action
 BatchAttacker = Callable[[np.ndarray], np.ndarray]  # observations (n, d) -> actions (n, ...)
@@ -74,12 +75,16 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
     if text == "zero":
         from arcs.train.policies import attacker_function
 
+        if mask_size(game):  # a board game: the lowest legal move (arcs.games.masks)
+            first = lambda obs: first_legal(np.asarray(obs)[None], mask_size(game))[0]  # noqa: E731
+            return Attacker("zero", first, _batched(first))
         zero = attacker_function(None, None, space)
         return Attacker("zero", zero, _batched(zero))
     if text == "random":
         from arcs.train.policies import SampledAttacker
 
-        rand = SampledAttacker(lambda obs, rng: sample_uniform(space, rng), seed)
+        n = mask_size(game)
+        rand = SampledAttacker(lambda obs, rng: random_action(space, rng, obs, n), seed)
         return Attacker("random", rand, _batched(rand))
     if text.startswith("scripted:"):
         name = text[len("scripted:"):]

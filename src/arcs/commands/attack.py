@@ -119,7 +119,7 @@ def cmd_attack(args: argparse.Namespace) -> int:
     with unsafe_in_process(args.unsafe_in_process):
         if args.reward is not None:
             check_reward_source(read_reward_file(args.reward), cfg.game, cfg.victim,
-                                what=f"reward file {args.reward}")
+                                what=f"reward file {args.reward}", game_kwargs=dict(cfg.game_kwargs))
         from arcs.runs.folder import RunFolder
 
         if args.resume and args.out is not None and RunFolder(args.out).finished():

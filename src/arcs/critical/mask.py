@@ -35,10 +35,11 @@ from arcs.config import PPOConfig
 from arcs.critical.lagrangian import DualState
 from arcs.critical.settings import MaskSettings
 from arcs.games.base import Outcome
+from arcs.games.masks import mask_size
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.ppo import new_model, normalise
 from arcs.victims import load_victim
-from arcs.victims.base import sample_uniform
+from arcs.victims.base import random_action
 from arcs.victims.mlp import sb3_actor_weights
 
 SingleAttacker = Callable[[np.ndarray], np.ndarray]  # one attacker observation -> one action
@@ -84,7 +85,8 @@ class MaskEnv(gym.Env):
         perturb = int(action) == 0
         victim_action = self.victim.act(self._vobs)  # always: recurrent victims advance as in play
         if perturb:
-            victim_action = sample_uniform(self.game.victim_action_space, self.rng)
+            victim_action = random_action(self.game.victim_action_space, self.rng, self._vobs,
+                                          mask_size(self.game, "victim"))  # a legal move, with masks
             self._n += 1
         res = self.game.step(victim_action, self.attacker(self._aobs))
         self._vobs, self._aobs = res.victim_obs, res.attacker_obs

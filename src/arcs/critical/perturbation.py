@@ -28,9 +28,10 @@ import numpy as np
 from arcs.critical.mask import MaskPolicy, SingleAttacker
 from arcs.evaluation.stats import wilson
 from arcs.games.base import Outcome
+from arcs.games.masks import mask_size
 from arcs.train.attacker_env import EnvSpec
 from arcs.victims import load_victim
-from arcs.victims.base import sample_uniform
+from arcs.victims.base import random_action
 
 # (step index, victim observation, rng) -> perturb this step?
 PerturbRule = Callable[[int, np.ndarray, np.random.Generator], bool]
@@ -75,7 +76,7 @@ def play(arena: Arena, attacker: SingleAttacker, rule: PerturbRule, seed: int, k
             seen.append(vobs)
         va = victim.act(vobs)
         if rule(t, vobs, rng):
-            va = sample_uniform(game.victim_action_space, rng)
+            va = random_action(game.victim_action_space, rng, vobs, mask_size(game, "victim"))  # legal
             n += 1
         res = game.step(va, attacker(aobs))
         vobs, aobs = res.victim_obs, res.attacker_obs

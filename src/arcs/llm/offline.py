@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from arcs.errors import ArcsError
 from arcs.games.base import Feature
 from arcs.llm.base import CandidateView, EvaluationRequest, GenerationRequest, LLMReply
 
@@ -285,7 +286,10 @@ class OfflineBackend:
     def generate(self, request: GenerationRequest) -> LLMReply:
         feats = tuple(request.features)
         if not feats:
-            raise ValueError("the offline generator needs a game with features()")
+            raise ArcsError(f"the offline reward generator composes rewards from a game's features(), and game "
+                            f"{request.game.title!r} names none: give the game features (a PettingZoo game: "
+                            "features=[...] in its factory, see arcs.games.base.Feature), use an LLM backend "
+                            "(--set search.llm=openai:MODEL), or a method without reward search (baseline1, baseline2)")
         dim = max(len(request.game.observation_fields) and request.game.observation_fields[-1].stop, 1)
         best_design = read_design(request.best.code) if request.best is not None and request.best.code else None
         seed = request.seed + 7919 * request.attempt

@@ -50,7 +50,7 @@ def resolve(reward: str, game: str, victim: str | None = None, *, game_kwargs: M
     ``file:PATH`` is read and validated against ``game`` and ``victim`` (skipped with
     ``validated``: the search validated its candidate before dispatching it); ``label`` names it
     in errors and ``call_timeout_s`` bounds each of its calls.  ``game_kwargs`` are the game's
-    construction arguments (kept for the games that need them; the validation builds the game by name).
+    construction arguments (a PettingZoo game's ``victim_agent``), which the validation's game is made with.
     """
     path = reward_file(reward)
     if path is None:
@@ -64,6 +64,6 @@ def resolve(reward: str, game: str, victim: str | None = None, *, game_kwargs: M
     source = read_reward_file(path)
     what = label or f"reward file {path.name}"
     if not validated:
-        check_reward_source(source, game, victim, what=f"reward file {path}")
+        check_reward_source(source, game, victim, what=f"reward file {path}", game_kwargs=dict(game_kwargs or {}))
     return GeneratedRewards(source, label=what,
                             call_timeout_s=Limits().call_timeout_s if call_timeout_s is None else call_timeout_s)

@@ -148,7 +148,8 @@ class RewardSearch:
         if self._transitions is None:
             from arcs.rewards.sandbox import validation_transitions
 
-            self._transitions = validation_transitions(self.cfg.game, self.cfg.victim, seed=self.cfg.seed)
+            self._transitions = validation_transitions(self.cfg.game, self.cfg.victim, seed=self.cfg.seed,
+                                                       game_kwargs=self.cfg.game_kwargs)
         return self._transitions
 
     def _check_candidate(self, code: str, log_path: Path | None = None):
@@ -157,7 +158,7 @@ class RewardSearch:
         return validate_source(code, self._transitions_for_validation(), game=self.cfg.game,
                                victim=self.cfg.victim, timeout_s=self.cfg.validation_timeout_s,
                                memory_mb=self.cfg.validation_memory_mb, call_timeout_s=self.cfg.call_timeout_s,
-                               log_path=log_path)
+                               log_path=log_path, game_kwargs=self.cfg.game_kwargs)
 
     def _generate(self, rnd: int, k: int, best: CandidateView | None, failures: list[CandidateView]) -> _Candidate:
         key, label = f"r{rnd}c{k}", f"round {rnd} candidate {k}"

@@ -17,6 +17,8 @@ import numpy as np
 
 from arcs.games import make_game
 from arcs.games.base import Game, Outcome
+from arcs.games.masks import legal
+from arcs.games.masks import mask_size as game_mask_size
 from arcs.rewards.base import (
     BoundedVictimQuery,
     EpisodeTally,
@@ -54,6 +56,7 @@ class AttackerEnv(gym.Env):
         self.record_victim = record_victim
         self.observation_space = game.attacker_observation_space
         self.action_space = game.attacker_action_space
+        self.mask_size = game_mask_size(game)  # legal-move masks (arcs.games.masks): 0 for none
         self._wins = 0
         self._episodes = 0
         # what a reward may ask the victim: checked on this side before the victim runs
@@ -92,6 +95,14 @@ class AttackerEnv(gym.Env):
         self._reset_episode_stats()
         self.context = RewardContext(None, 0, self.context.win_rate, self.victim_query)
         return attacker_obs, info
+
+    def action_masks(self) -> np.ndarray:
+        """The attacker's legal moves now (what ``MaskablePPO`` asks of an env; all legal without masks)."""
+        if not self.mask_size:
+            return np.ones(int(getattr(self.action_space, "n", 1)), dtype=bool)
+        if self._attacker_obs is None:
+            raise RuntimeError("call reset() before action_masks()")
+        return legal(self._attacker_obs, self.mask_size)
 
     @property
     def victim_obs(self) -> np.ndarray | None:

@@ -25,12 +25,17 @@ What differs from stable-baselines3's loop, by design:
 Policies the snapshot cannot copy (other than an MLP actor-critic with a Gaussian
 or categorical head over a flat Box observation, or with state-dependent
 exploration) fall back to stable-baselines3's own loop.
+
+In a game with legal-move masks (:mod:`arcs.games.masks`) the attacker is
+sb3-contrib's ``MaskablePPO`` (:class:`MaskedSnapshotPPO`): the shards read each
+env's mask from its raw observation, sample among the legal moves only, and the
+masks go into the rollout buffer for the update, as ``MaskablePPO`` stores them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -42,6 +47,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from arcs.games.masks import legal
 from arcs.rowwise import matmul_rows
 from arcs.train.deferred import normalise_steps
 from arcs.victims.mlp import torch_linear_layers
@@ -83,11 +89,13 @@ class PolicySnapshot:
     obs_mean: np.ndarray | None  # float32; None: observations are not normalised
     obs_scale: np.ndarray | None  # float32, 1 / sqrt(var + epsilon)
     clip_obs: float
+    mask: int = 0  # trailing raw-observation entries that are the legal-move mask (arcs.games.masks)
 
     @classmethod
-    def of(cls, policy: ActorCriticPolicy, vecnorm: VecNormalize | None) -> PolicySnapshot | None:
+    def of(cls, policy: ActorCriticPolicy, vecnorm: VecNormalize | None, mask: int = 0) -> PolicySnapshot | None:
         """The snapshot of ``policy`` (and of ``vecnorm``'s observation statistics), or None when the
-        policy is not one this module can copy (see the module docstring)."""
+        policy is not one this module can copy (see the module docstring); ``mask``: the legal-move
+        mask's size, for a categorical policy that samples legal moves only."""
         if getattr(policy, "use_sde", False) or getattr(policy, "squash_output", False):
             return None
         if not isinstance(policy.observation_space, spaces.Box) or len(policy.observation_space.shape) != 1:
@@ -107,6 +115,8 @@ class PolicySnapshot:
             kind, log_std, low, high = "categorical", None, None, None
         else:
             return None
+        if mask and kind != "categorical":
+            return None
         mean = scale = None
         clip_obs = np.inf
         if vecnorm is not None and vecnorm.norm_obs:
@@ -116,7 +126,11 @@ class PolicySnapshot:
             scale = (1.0 / np.sqrt(np.asarray(vecnorm.obs_rms.var, dtype=np.float64) + vecnorm.epsilon)
                      ).astype(np.float32)
             clip_obs = float(vecnorm.clip_obs)
-        return cls(pi + head, vf + value, kind, log_std, low, high, mean, scale, clip_obs)
+        return cls(pi + head, vf + value, kind, log_std, low, high, mean, scale, clip_obs, int(mask))
+
+    def masks(self, raw_obs: np.ndarray) -> np.ndarray | None:
+        """The legal moves of raw observations (bool, ``(..., n)``), or None without masks."""
+        return legal(raw_obs, self.mask) if self.mask else None
 
     def normalise(self, obs: np.ndarray) -> np.ndarray:
         """Observations as the policy sees them (``VecNormalize.normalize_obs`` with these statistics), in
@@ -132,8 +146,10 @@ class PolicySnapshot:
         """The critic's value of one normalised observation."""
         return float(_forward(self.vf, obs_n)[0])
 
-    def act(self, obs_n: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float, float]:
-        """(action as stored in the buffer, its log-probability, the state's value) for one env."""
+    def act(self, obs_n: np.ndarray, rng: np.random.Generator, mask: np.ndarray | None = None
+            ) -> tuple[np.ndarray, float, float]:
+        """(action as stored in the buffer, its log-probability, the state's value) for one env
+        (``mask``: its legal moves, for a masked policy)."""
         out = _forward(self.pi, obs_n)
         if self.kind == "gaussian":
             assert self.log_std is not None
@@ -142,13 +158,17 @@ class PolicySnapshot:
             z = (action.astype(np.float64) - out) / std
             logp = float(np.sum(-0.5 * z * z - self.log_std - _LOG_SQRT_2PI))
         else:
-            a, logp = self._categorical(out, rng)
+            a, logp = self._categorical(out, rng, mask)
             action = np.asarray(a, dtype=np.int64)
         return action, logp, self.value(obs_n)
 
     @staticmethod
-    def _categorical(out: np.ndarray, rng: np.random.Generator) -> tuple[int, float]:
-        """(index drawn from ``rng``, its log-probability) of the categorical head's output ``out``."""
+    def _categorical(out: np.ndarray, rng: np.random.Generator, mask: np.ndarray | None = None
+                     ) -> tuple[int, float]:
+        """(index drawn from ``rng``, its log-probability) of the categorical head's output ``out``; with
+        ``mask``, illegal moves get the logit ``MaskablePPO`` gives them (-1e8): never drawn."""
+        if mask is not None:
+            out = np.where(mask, out, -1e8)
         logits = out - out.max()
         logz = np.log(np.exp(logits).sum())
         cdf = np.cumsum(np.exp(logits - logz))
@@ -159,10 +179,11 @@ class PolicySnapshot:
         """The critic's values of a batch of normalised observations (each row as :meth:`value` gives it)."""
         return _forward_rows(self.vf, obs_n)[:, 0]
 
-    def act_rows(self, obs_n: np.ndarray, rngs: list[np.random.Generator]
+    def act_rows(self, obs_n: np.ndarray, rngs: list[np.random.Generator], masks: np.ndarray | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(actions, log-probabilities, values) of a batch of envs, env ``i`` drawing from ``rngs[i]``:
-        row ``i`` is bit for bit what :meth:`act` gives env ``i`` alone, with one forward pass for all."""
+        """(actions, log-probabilities, values) of a batch of envs, env ``i`` drawing from ``rngs[i]``
+        (``masks[i]``: its legal moves): row ``i`` is bit for bit what :meth:`act` gives env ``i`` alone,
+        with one forward pass for all."""
         out = _forward_rows(self.pi, obs_n)
         values = self.values(obs_n)
         if self.kind == "gaussian":
@@ -173,7 +194,9 @@ class PolicySnapshot:
             z = (actions.astype(np.float64) - out) / std
             logp = np.sum(-0.5 * z * z - self.log_std - _LOG_SQRT_2PI, axis=1)
             return actions, logp, values
-        acts, logps = zip(*(self._categorical(row, rng) for row, rng in zip(out, rngs, strict=True)), strict=True)
+        rows = masks if masks is not None else [None] * len(rngs)
+        acts, logps = zip(*(self._categorical(row, rng, m) for row, rng, m in zip(out, rngs, rows, strict=True)),
+                          strict=True)
         return np.asarray(acts, dtype=np.int64), np.asarray(logps), values
 
     def env_action(self, action: np.ndarray) -> np.ndarray:
@@ -196,6 +219,7 @@ class Rollout:
     terminal_values: np.ndarray  # (T, n): value of the terminal observation of a truncated episode, else 0
     infos: list[list[dict[str, Any]]]
     rngs: list[np.random.Generator]
+    masks: np.ndarray | None = None  # (T, n, k) the legal moves each action was drawn among (masked policies)
 
     @staticmethod
     def concat(parts: list[Rollout]) -> Rollout:
@@ -205,7 +229,8 @@ class Rollout:
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=1)  # noqa: E731
         infos = [[i for p in parts for i in p.infos[t]] for t in range(len(parts[0].infos))]
         return Rollout(cat("obs"), cat("actions"), cat("log_probs"), cat("values"), cat("rewards"),
-                       cat("dones"), cat("terminal_values"), infos, [g for p in parts for g in p.rngs])
+                       cat("dones"), cat("terminal_values"), infos, [g for p in parts for g in p.rngs],
+                       cat("masks") if parts[0].masks is not None else None)
 
 
 def collect(venv: VecEnv, snap: PolicySnapshot, obs0: np.ndarray, rngs: list[np.random.Generator],
@@ -222,10 +247,14 @@ def collect(venv: VecEnv, snap: PolicySnapshot, obs0: np.ndarray, rngs: list[np.
     rewards = np.empty((n_steps, n), dtype=np.float32)
     dones = np.empty((n_steps, n), dtype=bool)
     term = np.zeros((n_steps, n))
+    masks = np.empty((n_steps, n, snap.mask), dtype=bool) if snap.mask else None
     infos: list[list[dict[str, Any]]] = []
     obs[0] = obs0
     for t in range(n_steps):
-        actions[t], logp[t], values[t] = snap.act_rows(snap.normalise(obs[t]), rngs)
+        legal_now = snap.masks(obs[t])
+        if masks is not None:
+            masks[t] = legal_now
+        actions[t], logp[t], values[t] = snap.act_rows(snap.normalise(obs[t]), rngs, legal_now)
         venv.step_async(snap.env_action(actions[t]))
         obs[t + 1], rewards[t], dones[t], step_infos = venv.step_wait()
         for i in map(int, np.flatnonzero(dones[t])):
@@ -238,7 +267,7 @@ def collect(venv: VecEnv, snap: PolicySnapshot, obs0: np.ndarray, rngs: list[np.
         infos.append(step_infos)
     last = snap.normalise(obs[n_steps])
     values[n_steps] = snap.values(last)
-    return Rollout(obs, actions, logp, values, rewards, dones, term, infos, rngs)
+    return Rollout(obs, actions, logp, values, rewards, dones, term, infos, rngs, masks)
 
 
 def supports_collect(venv: VecEnv) -> bool:
@@ -247,10 +276,18 @@ def supports_collect(venv: VecEnv) -> bool:
     return not isinstance(venv, VecNormalize)
 
 
-class SnapshotPPO(PPO):
-    """PPO whose rollouts are collected by :func:`collect` where the envs live (see the module docstring)."""
+if TYPE_CHECKING:  # the mixin is typed as the algorithms it goes into
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm as _Algorithm
+else:
+    _Algorithm = object
+
+
+class SnapshotCollection(_Algorithm):
+    """Rollouts collected by :func:`collect` where the envs live (see the module docstring), for an
+    on-policy algorithm of stable-baselines3 (PPO) or sb3-contrib (MaskablePPO)."""
 
     _rngs: list[np.random.Generator] | None = None
+    mask_size = 0  # the legal-move mask's size (MaskedSnapshotPPO)
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_rngs"]  # remade from the seed and the step on load
@@ -263,12 +300,14 @@ class SnapshotPPO(PPO):
         return self._rngs
 
     def collect_rollouts(self, env: VecEnv, callback: BaseCallback, rollout_buffer: RolloutBuffer,
-                         n_rollout_steps: int) -> bool:
+                         n_rollout_steps: int, *args: Any, **kwargs: Any) -> bool:
         vecnorm = env if isinstance(env, VecNormalize) else None
         raw = vecnorm.venv if vecnorm is not None else env
-        snap = PolicySnapshot.of(self.policy, vecnorm) if isinstance(self.policy, ActorCriticPolicy) else None
+        snap = PolicySnapshot.of(self.policy, vecnorm, self.mask_size) \
+            if isinstance(self.policy, _ACTOR_CRITICS) else None
         if snap is None or not supports_collect(raw) or (vecnorm is not None and vecnorm.old_obs is None):
-            return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+            return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps,
+                                            *args, **kwargs)
         self.policy.set_training_mode(False)
         rollout_buffer.reset()
         callback.on_rollout_start()
@@ -319,6 +358,8 @@ class SnapshotPPO(PPO):
         buf.episode_starts[:T] = starts
         buf.values[:T] = all_values[:T, :, 0].numpy()
         buf.log_probs[:T] = all_log_probs[:T].numpy()
+        if r.masks is not None and hasattr(buf, "action_masks"):
+            buf.action_masks[:T] = r.masks.reshape(buf.action_masks[:T].shape)
         buf.pos = T
         buf.full = T == buf.buffer_size
         if vecnorm is not None:
@@ -328,3 +369,25 @@ class SnapshotPPO(PPO):
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+
+class SnapshotPPO(SnapshotCollection, PPO):
+    """PPO whose rollouts are collected by :func:`collect` where the envs live (see the module docstring)."""
+
+
+try:  # sb3-contrib is a dependency; the guard keeps this module importable where it is absent
+    from sb3_contrib import MaskablePPO as _MaskablePPO
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
+
+    _ACTOR_CRITICS: tuple[type, ...] = (ActorCriticPolicy, MaskableActorCriticPolicy)
+
+    class MaskedSnapshotPPO(SnapshotCollection, _MaskablePPO):
+        """sb3-contrib's MaskablePPO with :func:`collect`'s rollouts: the attacker of a game with
+        legal-move masks of ``mask_size`` moves (the last entries of its observation, :mod:`arcs.games.masks`)."""
+
+        def __init__(self, *args: Any, mask_size: int = 0, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.mask_size = int(mask_size)
+
+except ImportError:  # pragma: no cover - sb3-contrib missing
+    _ACTOR_CRITICS = (ActorCriticPolicy,)

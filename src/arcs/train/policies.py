@@ -46,10 +46,11 @@ class TorchSampledAttacker:
 def sb3_policy(model: Any, vecnorm: Any | None, deterministic: bool = True) -> Callable[[np.ndarray], np.ndarray]:
     """A trained stable-baselines3 attacker on one observation or a batch (normalised as in training)."""
 
+    from arcs.train.masked import masked_predict
+
     def act(obs: np.ndarray) -> np.ndarray:
         x = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
-        actions, _ = model.predict(x, deterministic=deterministic)
-        return actions
+        return masked_predict(model, x, obs, deterministic)  # plain predict for an unmasked attacker
 
     return act
 

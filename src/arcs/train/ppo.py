@@ -27,6 +27,7 @@ from arcs.train.callbacks import (
 )
 from arcs.train.collector import SnapshotPPO
 from arcs.train.deferred import DeferredRewards, RewardNormalize, deferring
+from arcs.train.masked import attacker_class, env_mask_size, saved_mask_size
 from arcs.train.shards import ShardedVecEnv, split, usable_cores
 from arcs.train.vec import AttackerVecEnv
 
@@ -117,12 +118,15 @@ def normalise(venv: VecEnv, ppo: PPOConfig) -> RewardNormalize:
 
 
 def new_model(venv: VecEnv, ppo: PPOConfig, seed: int, tensorboard: Path | None,
-              collector: bool = True) -> PPO:
+              collector: bool = True, mask: int = 0) -> PPO:
     """A fresh PPO attacker with the configured (paper default) hyperparameters; with ``collector``
     (the default) its rollouts are collected where the envs live (:class:`SnapshotPPO`), else by
-    stable-baselines3's own loop."""
-    return (SnapshotPPO if collector else PPO)(
-        "MlpPolicy", venv, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps, batch_size=ppo.batch_size,
+    stable-baselines3's own loop.  ``mask``: the game's legal-move mask size; a masked game's attacker
+    is sb3-contrib's MaskablePPO (:mod:`arcs.train.masked`)."""
+    cls = attacker_class(mask) if mask else SnapshotPPO if collector else PPO
+    extra: dict[str, Any] = {"mask_size": mask} if mask else {}
+    return cls(
+        "MlpPolicy", venv, **extra, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps, batch_size=ppo.batch_size,
         n_epochs=ppo.n_epochs, gamma=ppo.gamma, gae_lambda=ppo.gae_lambda, clip_range=ppo.clip_range,
         ent_coef=ppo.ent_coef, vf_coef=ppo.vf_coef, max_grad_norm=ppo.max_grad_norm,
         policy_kwargs={"net_arch": list(ppo.net_arch)}, seed=seed, device="cpu", verbose=0,
@@ -165,6 +169,8 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
     env_seed = seed + 7919 * (start // max(ppo.n_steps * ppo.n_envs, 1))  # fresh env streams after resume
     set_random_seed(seed + start)
     raw = make_vec_env(spec, ppo, env_seed, reward_factory, run.path if run is not None else None, steps=steps)
+    mask = env_mask_size(raw)
+    algo = attacker_class(mask)
     if wrap_venv is not None:
         raw = wrap_venv(raw)
     tb = run.tensorboard if run is not None else None
@@ -173,18 +179,18 @@ def train(spec: EnvSpec, ppo: PPOConfig, steps: int, seed: int, run: RunFolder |
         ckpt = ckpt_dir / latest["model"]
         vecnorm = RewardNormalize.adopt(VecNormalize.load(str(ckpt_dir / latest["vecnormalize"]), raw)) \
             if latest["vecnormalize"] else normalise(raw, ppo)
-        model: PPO = SnapshotPPO.load(ckpt, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
+        model: PPO = algo.load(ckpt, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
         run.truncate_metrics(start)
     elif init_from is not None:
         model_path, norm_path = init_from
         vecnorm = RewardNormalize.adopt(VecNormalize.load(str(norm_path), raw)) if norm_path is not None \
             else normalise(raw, ppo)
-        model = SnapshotPPO.load(model_path, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
+        model = algo.load(model_path, env=vecnorm, device="cpu", tensorboard_log=str(tb) if tb else None)
         model.num_timesteps = 0
         model.set_random_seed(seed)
     else:
         vecnorm = normalise(raw, ppo)
-        model = new_model(vecnorm, ppo, seed, tb)
+        model = new_model(vecnorm, ppo, seed, tb, mask=mask)
     vecnorm.training = True
     monitor = OutcomeMonitor(run, print_every=print_every, label=label)
     callbacks: list[BaseCallback] = [monitor, *extra_callbacks, TimeLimit()]
@@ -225,7 +231,7 @@ def load_attacker(model_path: Path, norm_path: Path | None) -> tuple[PPO, VecNor
     """Load a saved attacker and its (frozen) observation normalisation for evaluation."""
     import pickle
 
-    model = PPO.load(model_path, device="cpu")
+    model = attacker_class(saved_mask_size(model_path), collector=False).load(model_path, device="cpu")
     vecnorm = None
     if norm_path is not None and Path(norm_path).is_file():
         with open(norm_path, "rb") as f:

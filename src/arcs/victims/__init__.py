@@ -19,6 +19,7 @@ import numpy as np
 
 from arcs.errors import ArcsError
 from arcs.games.base import Game
+from arcs.games.masks import mask_size
 from arcs.registry import Registry
 from arcs.victims.base import RandomVictim, Victim, ZeroVictim
 from arcs.victims.files import builtin_dir, builtin_names, check_obs_dim, check_spaces
@@ -82,9 +83,10 @@ register_scheme("sb3", "a stable-baselines3 / sb3-contrib model: sb3:MODEL.zip[?
                 _sb3)
 register_scheme("npz", "a numpy MLP victim file (the built-in victims' format, what arcs harden writes): npz:PATH.npz",
                 _npz)
-register_scheme("random", "uniformly random actions", lambda a, g, s, seed: RandomVictim(g.victim_action_space, seed))
-register_scheme("zero", "the zero action every step",
-                lambda a, g, s, seed: ZeroVictim(g.victim_action_space))
+register_scheme("random", "uniformly random actions (legal moves, in a game with masks)",
+                lambda a, g, s, seed: RandomVictim(g.victim_action_space, seed, mask_size(g, "victim")))
+register_scheme("zero", "the zero action every step (the lowest legal move, in a game with masks)",
+                lambda a, g, s, seed: ZeroVictim(g.victim_action_space, mask_size(g, "victim")))
 
 
 def _lazy_scheme(module: str, attr: str, extra: str | None = None) -> SchemeLoader:
@@ -112,6 +114,8 @@ register_scheme("rule", "rule-based drivers for the highway games: rule:idm",
                 _lazy_scheme("arcs.victims.rule", "load_rule_victim", "highway"))
 register_scheme("py", "any Python callable obs -> action (a class is instantiated; reset() makes it stateful): "
                 "py:package.module:attr or py:FILE.py:attr", _lazy_scheme("arcs.victims.python", "load_python_victim"))
+register_scheme("minimax", "a search player for PettingZoo's classic boards: minimax[:DEPTH] (Connect Four, depth "
+                "2 by default; tic-tac-toe, perfect play)", _lazy_scheme("arcs.victims.boards", "load_minimax_victim"))
 register_scheme("zoo3", "an rl-baselines3-zoo run folder (FOLDER/<ENV_ID>.zip, FOLDER/<ENV_ID>/config.yml): "
                 "zoo3:FOLDER[?model=best|FILE.zip][&env=ENV_ID][&algo=NAME]",
                 _lazy_scheme("arcs.victims.zoo3", "load_zoo3_victim"))

@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from arcs.games.base import zero_action
+from arcs.games.masks import first_legal, random_legal
 
 
 @runtime_checkable
@@ -38,43 +39,56 @@ class Victim(Protocol):
 
 
 class ZeroVictim:
-    """Always the zero action (a do-nothing player)."""
+    """Always the zero action (a do-nothing player); in a game with legal-move masks of ``mask`` moves
+    (:mod:`arcs.games.masks`), the lowest-numbered legal move."""
 
-    def __init__(self, action_space: gym.spaces.Space) -> None:
+    def __init__(self, action_space: gym.spaces.Space, mask: int = 0) -> None:
         self.name = "zero"
         self._zero = zero_action(action_space)
+        self.mask = int(mask)
 
     def reset(self, seed: int | None = None) -> None:
         pass
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        return self._zero.copy()
+        return first_legal(np.asarray(obs)[None], self.mask)[0] if self.mask else self._zero.copy()
 
     def query(self, obs: np.ndarray) -> np.ndarray:
-        return self._zero.copy()
+        return self.act(obs)
 
 
 class RandomVictim:
-    """Uniformly random actions from the action space (seeded per episode)."""
+    """Uniformly random actions from the action space (seeded per episode); in a game with legal-move
+    masks of ``mask`` moves (:mod:`arcs.games.masks`), a uniformly random legal move."""
 
-    def __init__(self, action_space: gym.spaces.Space, seed: int | None = None) -> None:
+    def __init__(self, action_space: gym.spaces.Space, seed: int | None = None, mask: int = 0) -> None:
         self.name = "random"
         self.space = action_space
+        self.mask = int(mask)
         self.rng = np.random.default_rng(seed)
 
     def reset(self, seed: int | None = None) -> None:
         if seed is not None:
             self.rng = np.random.default_rng(seed)
 
-    def _draw(self, rng: np.random.Generator) -> np.ndarray:
-        return sample_uniform(self.space, rng)
+    def _draw(self, rng: np.random.Generator, obs: np.ndarray) -> np.ndarray:
+        return random_legal(obs, self.mask, rng) if self.mask else sample_uniform(self.space, rng)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        return self._draw(self.rng)
+        return self._draw(self.rng, obs)
 
     def query(self, obs: np.ndarray) -> np.ndarray:
         # A fresh generator seeded from the observation: repeatable, and the play RNG is untouched.
-        return self._draw(np.random.default_rng(abs(hash(np.asarray(obs).tobytes())) % 2**32))
+        return self._draw(np.random.default_rng(abs(hash(np.asarray(obs).tobytes())) % 2**32), obs)
+
+
+def random_action(space: gym.spaces.Space, rng: np.random.Generator, obs: np.ndarray | None = None,
+                  mask: int = 0) -> np.ndarray:
+    """A uniformly random action of ``space``; where the player's observation ``obs`` ends in a legal-move
+    mask of ``mask`` moves (:mod:`arcs.games.masks`), a uniformly random legal move."""
+    if mask and obs is not None:
+        return random_legal(obs, mask, rng)
+    return sample_uniform(space, rng)
 
 
 def sample_uniform(space: gym.spaces.Space, rng: np.random.Generator) -> np.ndarray:

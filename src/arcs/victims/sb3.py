@@ -242,10 +242,17 @@ class SB3Victim:
     ``action_space`` (the game's victim action space) when one is given.  A stochastic
     victim samples from its own generators, seeded by ``seed`` and reseeded by
     ``reset(seed)``; the process's global torch / numpy generators are left as they were.
+    In a game with legal-move masks of ``mask`` moves (:mod:`arcs.games.masks`), a model
+    whose ``predict`` takes ``action_masks`` (sb3-contrib's MaskablePPO) plays legal moves
+    only; with ``strip_mask`` the model observes the observation without its mask (a model
+    trained on the board alone, its masks given by an ``ActionMasker``).
     """
 
     def __init__(self, model: Any, name: str, norm: ObsNormaliser | None = None, stochastic: bool = False,
-                 seed: int | None = None, *, frame_stack: int = 0, action_space: Any = None) -> None:
+                 seed: int | None = None, *, frame_stack: int = 0, action_space: Any = None, mask: int = 0,
+                 strip_mask: bool = False) -> None:
+        import inspect
+
         import torch
 
         self.model = model
@@ -260,6 +267,10 @@ class SB3Victim:
         self._start = True
         self._frames: np.ndarray | None = None
         self._rng = _PrivateRng(seed) if stochastic and seed is not None else None
+        self.mask, self.strip_mask = int(mask), bool(strip_mask and mask)
+        takes_masks = "action_masks" in inspect.signature(model.predict).parameters
+        self._masks: np.ndarray | None = None  # the legal moves of the observation being acted on
+        self._masked = bool(self.mask) and takes_masks
         if self.frame_stack > 1:
             shape = model.observation_space.shape
             if shape is None or len(shape) != 1 or shape[0] % self.frame_stack:
@@ -272,7 +283,15 @@ class SB3Victim:
 
     def _observe(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """The model's input for ``obs`` and the frame stack it implies (not yet committed)."""
+        if self.mask:
+            from arcs.games.masks import legal
+
+            self._masks = legal(obs, self.mask)
+            if self.strip_mask:
+                obs = np.asarray(obs)[..., :-self.mask]
         x = self._normalise(obs)
+        if self.strip_mask and self.model.observation_space.shape:
+            x = x.reshape(self.model.observation_space.shape)  # the board as the model saw it, e.g. 6 x 7 x 2
         if self.frame_stack <= 1:
             return x, None
         frames = self._frames if self._frames is not None else np.zeros(self.model.observation_space.shape,
@@ -281,6 +300,8 @@ class SB3Victim:
         return frames, frames
 
     def _predict(self, x: np.ndarray, deterministic: bool) -> tuple[np.ndarray, Any]:
+        if self._masked:
+            return self.model.predict(x, deterministic=deterministic, action_masks=self._masks)
         if self.recurrent:
             return self.model.predict(x, state=self._state, episode_start=np.array([self._start]),
                                       deterministic=deterministic)
@@ -351,5 +372,11 @@ def load_sb3_victim(arg: str, game: Any, stochastic: bool = False, seed: int | N
     if norm_path is not None:
         norm = ObsNormaliser.from_vecnormalize(load_vecnormalize(norm_path), norm_path)
     name = f"sb3:{model_path}"
-    check_spaces(name, game, model.observation_space, model.action_space)
-    return SB3Victim(model, name, norm, stochastic, seed, action_space=game.victim_action_space)
+    from arcs.games.masks import mask_size
+
+    mask = mask_size(game, "victim")
+    seen = int(np.prod(getattr(model.observation_space, "shape", None) or (0,)))
+    strip = bool(mask) and seen == int(np.prod(game.victim_observation_space.shape)) - mask
+    check_spaces(name, game, None if strip else model.observation_space, model.action_space)
+    return SB3Victim(model, name, norm, stochastic, seed, action_space=game.victim_action_space, mask=mask,
+                     strip_mask=strip)

@@ -181,9 +181,11 @@ def test_box_actions_are_clipped_and_non_finite_ones_refused():
 
 
 def test_unsupported_spaces_are_refused():
-    dict_obs = gym.spaces.Dict({"x": gym.spaces.Box(0, 1, (2,))})
-    with pytest.raises(ArcsError, match="Dict observation space.*Box observations only"):
-        PettingZooGame(Scripted(obs_space=dict_obs), victim_agent="a")
+    sequence = gym.spaces.Sequence(gym.spaces.Box(0, 1, (2,)))
+    with pytest.raises(ArcsError, match="Sequence observation space, which arcs cannot flatten"):
+        PettingZooGame(Scripted(obs_space=sequence), victim_agent="a")
+    with pytest.raises(ArcsError, match="Sequence observation field 'x', which arcs cannot flatten"):
+        PettingZooGame(Scripted(obs_space=gym.spaces.Dict({"x": sequence})), victim_agent="a")
     with pytest.raises(ArcsError, match="MultiDiscrete action space.*Box or Discrete"):
         PettingZooGame(Scripted(act_space=gym.spaces.MultiDiscrete([2, 2])), victim_agent="a")
 

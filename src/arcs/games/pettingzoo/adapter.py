@@ -5,6 +5,12 @@ Episode-end rule: the episode ends for arcs when the *victim* agent is done
 steps.  An attacker that is done first sits out the rest of the episode: it is
 given no more actions (as PettingZoo's parallel API requires), its observation
 stays the last one it got and its reward is 0, while the victim plays on.
+
+Turn-based games (an ``AECEnv`` that is not parallelizable: PettingZoo's classic
+board games) are played one turn per step; their ``action_mask`` observations
+become the legal-move masks of :mod:`arcs.games.masks`, the default outcome is
+the game's own result (:class:`~arcs.games.pettingzoo.outcome.RewardComparison`:
+an illegal move loses) and the zero and random references play legal moves.
 """
 
 from __future__ import annotations
@@ -16,7 +22,16 @@ import gymnasium as gym
 import numpy as np
 
 from arcs.errors import ArcsError
-from arcs.games.base import CriticalDefaults, Feature, GameDescription, Outcome, StepResult
+from arcs.games.base import (
+    CriticalDefaults,
+    Feature,
+    GameDescription,
+    Outcome,
+    ReferenceAttacker,
+    StepResult,
+)
+from arcs.games.masks import legal, masked_references
+from arcs.games.pettingzoo.boards import board_features
 from arcs.games.pettingzoo.compat import as_parallel, is_pettingzoo_env
 from arcs.games.pettingzoo.describe import (
     DescriptionParts,
@@ -26,9 +41,10 @@ from arcs.games.pettingzoo.describe import (
 )
 from arcs.games.pettingzoo.outcome import OutcomeFn, as_outcome, load_outcome, rule_text
 from arcs.games.pettingzoo.spaces import (
+    ObsLayout,
     check_action_space,
-    flat_observation_space,
     flatten_observation,
+    observation_layout,
     to_env_action,
 )
 
@@ -59,11 +75,11 @@ def probe_step_limit(env: Any, seed: int = 0, budget: int = 10 * DEFAULT_MAX_STE
     env = as_parallel(env)
     steps = 0
     for episode in range(3):
-        env.reset(seed=seed + episode)
+        obs, _ = env.reset(seed=seed + episode)
         t = 0
         while env.agents and steps < budget:
-            actions = {a: env.action_space(a).sample() for a in env.agents}
-            _, _, _, truncations, _ = env.step(actions)
+            actions = {a: _probe_action(env.action_space(a), obs.get(a)) for a in env.agents}
+            obs, _, _, truncations, _ = env.step(actions)
             t += 1
             steps += 1
             if any(bool(v) for v in truncations.values()):
@@ -71,6 +87,16 @@ def probe_step_limit(env: Any, seed: int = 0, budget: int = 10 * DEFAULT_MAX_STE
         if steps >= budget:
             break
     return None
+
+
+def _probe_action(space: gym.spaces.Space, obs: Any) -> Any:
+    """A random action of ``space``, a legal move where ``obs`` carries an action mask (move 0 when the mask
+    allows none: not the agent's turn), so that the probe's games end by the rules, not by illegal moves."""
+    mask = obs.get("action_mask") if isinstance(obs, Mapping) else None
+    if mask is None or not isinstance(space, gym.spaces.Discrete):
+        return space.sample()
+    mask = np.asarray(mask, dtype=np.int8).reshape(-1)
+    return space.sample(mask=mask) if mask.any() else int(space.start)
 
 
 def as_feature(item: Feature | Mapping[str, Any]) -> Feature:
@@ -91,7 +117,8 @@ class PettingZooGame:
     attacker's observation entries (see :func:`parse_field_names`).
     ``max_steps``: arcs' cut-off (default: the env's ``max_steps`` / ``max_cycles``
     / ``max_episode_steps``, else 1000).  ``features``: :class:`Feature` s (or
-    their fields as dicts) for the offline reward generator (default none).
+    their fields as dicts) for the offline reward generator (default none; a Connect
+    Four board has its own, :mod:`arcs.games.pettingzoo.boards`).
     The default victim is ``random`` (uniform random actions), which every game has.
     """
 
@@ -108,23 +135,27 @@ class PettingZooGame:
         self.name = name or str(getattr(self.env, "metadata", {}).get("name") or type(self.env.unwrapped).__name__)
         self.victim_agent, self.attacker_agent = self._roles(agents, victim_agent)
         v, a = self.victim_agent, self.attacker_agent
-        self.victim_observation_space = flat_observation_space(v, self.env.observation_space(v))
-        self.attacker_observation_space = flat_observation_space(a, self.env.observation_space(a))
         self.victim_action_space: gym.spaces.Space = check_action_space(v, self.env.action_space(v))
         self.attacker_action_space: gym.spaces.Space = check_action_space(a, self.env.action_space(a))
+        self.victim_observation_space, vl = observation_layout(v, self.env.observation_space(v), self.victim_action_space)
+        self.attacker_observation_space, al = observation_layout(a, self.env.observation_space(a),
+                                                                 self.attacker_action_space)
+        self._layouts: dict[str, ObsLayout] = {v: vl, a: al}
+        self.victim_mask_size, self.attacker_mask_size = vl.mask, al.mask  # arcs.games.masks
         self.max_steps = int(max_steps) if max_steps is not None else env_step_limit(self.env) or DEFAULT_MAX_STEPS
         if self.max_steps < 1:
             raise ArcsError(f"max_steps must be at least 1, got {max_steps}")
         self.critical_defaults = scaled_critical_defaults(self.max_steps)
-        self._outcome = load_outcome(outcome, v)
+        self._outcome = load_outcome(outcome, v, masked=bool(vl.mask or al.mask))
         self._user_text = description
-        self._fields = parse_field_names(obs_fields)
-        self._features = tuple(as_feature(f) for f in features)
+        self._fields = parse_field_names(obs_fields) if obs_fields is not None else (al.fields() if al.keys else None)
+        self._features = tuple(as_feature(f) for f in features) or board_features(al)  # a known board's own
         self.describe()  # bad obs_fields fail now, not in a prompt later
         self.t = 0
         self._live: set[str] = set()
         self._last_obs: dict[str, np.ndarray] = {}
         self._last: dict[str, dict[str, Any]] = {}
+        self._illegal: tuple[str, int] | None = None  # (agent, move) of an illegal move, which ended the game
         self._over = True
 
     def _roles(self, agents: list[str], victim_agent: str | None) -> tuple[str, str]:
@@ -151,7 +182,8 @@ class PettingZooGame:
         self.t = 0
         self._over = False
         self._live = {self.victim_agent, self.attacker_agent}
-        self._last_obs = {a: flatten_observation(obs[a]) for a in self._live}
+        self._last_obs = {a: flatten_observation(obs[a], self._layouts[a]) for a in self._live}
+        self._illegal = None
         self._last = {a: {"reward": 0.0, "info": dict(infos.get(a, {}) or {}), "terminated": False,
                           "truncated": False} for a in self._live}
         return self._last_obs[self.victim_agent], self._last_obs[self.attacker_agent]
@@ -162,6 +194,11 @@ class PettingZooGame:
         v, a = self.victim_agent, self.attacker_agent
         given = {v: (victim_action, self.victim_action_space), a: (attacker_action, self.attacker_action_space)}
         actions = {agent: to_env_action(act, space) for agent, (act, space) in given.items() if agent in self._live}
+        for agent, move in actions.items():
+            n = self._layouts[agent].mask
+            seen = self._last_obs[agent]
+            if n and (seen[-n:] > 0.5).any() and not legal(seen, n)[move]:
+                self._illegal = (agent, int(move))
         obs, rewards, terms, truncs, infos = self.env.step(actions)
         self.t += 1
         step_rewards = {agent: 0.0 for agent in given}
@@ -169,7 +206,7 @@ class PettingZooGame:
         for agent in sorted(self._live):
             step_rewards[agent] = float(rewards.get(agent, 0.0))
             if agent in obs:
-                self._last_obs[agent] = flatten_observation(obs[agent])
+                self._last_obs[agent] = flatten_observation(obs[agent], self._layouts[agent])
             last = self._last[agent]
             last.update(reward=step_rewards[agent], info=dict(infos.get(agent, {}) or {}),
                         terminated=bool(terms.get(agent, False)), truncated=bool(truncs.get(agent, False)))
@@ -199,6 +236,9 @@ class PettingZooGame:
             {k: d["terminated"] for k, d in last.items()}, {k: d["truncated"] for k, d in last.items()},
         ))
         reason = last[v]["info"].get("reason")
+        if not reason and self._illegal is not None:
+            who = "victim" if self._illegal[0] == v else "attacker"
+            reason = f"illegal move by the {who} ({self._illegal[0]!r}, action {self._illegal[1]})"
         if not reason:
             how = ("cut off at arcs' step limit" if cut else "terminated" if last[v]["terminated"]
                    else "truncated" if last[v]["truncated"] else "left the game")
@@ -213,10 +253,15 @@ class PettingZooGame:
             victim_action_space=self.victim_action_space, attacker_action_space=self.attacker_action_space,
             max_steps=self.max_steps, default_victim=self.default_victim, outcome_rule=rule_text(self._outcome),
             user_text=self._user_text, field_names=self._fields,
+            masked=bool(self.attacker_mask_size or self.victim_mask_size),
         ))
 
     def features(self) -> tuple[Feature, ...]:
         return self._features
+
+    def reference_attackers(self) -> tuple[ReferenceAttacker, ...]:
+        """With legal-move masks, zero and random play legal moves (:func:`~arcs.games.masks.masked_references`)."""
+        return masked_references(self.attacker_mask_size) if self.attacker_mask_size else ()
 
     @property
     def render_legend(self) -> str:
@@ -238,14 +283,25 @@ class PettingZooGame:
         """The env's own RGB frame; for an env that draws none, a state view (see :func:`state_frame`)."""
         if self._env_renders():
             if getattr(self.env, "render_mode", None) != "rgb_array":
-                try:  # an env made without a render mode that supports frames (metadata) is switched to them
-                    self.env.render_mode = "rgb_array"
-                except AttributeError:
+                if not self._switch_to_frames():
                     return self._state_view()
             frame = self.env.render()
             if isinstance(frame, np.ndarray) and frame.ndim == 3:
                 return np.asarray(frame, dtype=np.uint8)
         return self._state_view()
+
+    def _switch_to_frames(self) -> bool:
+        """Switch an env made without a render mode that supports frames (its metadata says so) to them: the
+        env itself, else the raw env under PettingZoo's wrappers (a converted turn-based game's render
+        mode cannot be set on the converter)."""
+        switched = False
+        for obj in (self.env, getattr(self.env, "unwrapped", None)):
+            try:
+                obj.render_mode = "rgb_array"  # type: ignore[union-attr]
+                switched = True
+            except AttributeError:
+                continue
+        return switched
 
     def _state_view(self) -> np.ndarray | None:
         if not self._last_obs:

@@ -78,6 +78,7 @@ class DescriptionParts:
     outcome_rule: str
     user_text: str | None = None
     field_names: list[tuple[str, int, str]] | None = None
+    masked: bool = False  # legal-move masks: a turn-based game, one turn per step (arcs.games.masks)
 
 
 def build_description(p: DescriptionParts) -> GameDescription:
@@ -90,11 +91,16 @@ def build_description(p: DescriptionParts) -> GameDescription:
     if p.victim_obs_space.shape != p.attacker_obs_space.shape:
         task += (f" The victim's observation differs from the attacker's: {p.victim_obs_space.shape[0]} "
                  f"entries, {box_bounds_text(p.victim_obs_space)}.")
+    if p.masked:
+        task += (" It is turn-based: each step is one turn, the player whose turn it is not has an all-zero "
+                 "action mask and its action is ignored.")
     actions = f"Attacker: {action_space_text(p.attacker_action_space)}"
     if p.victim_action_space != p.attacker_action_space:
         actions += f" Victim: {action_space_text(p.victim_action_space)}"
     else:
         actions += " The victim's actions are of the same kind."
+    if p.masked:
+        actions += " Only the moves the action mask allows are legal; the attacker never plays another."
     rules = (
         f"{p.outcome_rule} The episode ends for arcs when the victim agent is done (terminated, "
         "truncated or removed from the env's agents); if the attacker is done first, the victim "
@@ -106,7 +112,7 @@ def build_description(p: DescriptionParts) -> GameDescription:
         task=task,
         attacker_role=f"the PettingZoo agent {p.attacker_agent!r}",
         victim_role=(f"the PettingZoo agent {p.victim_agent!r}, played by a fixed policy "
-                     f"(by default {p.default_victim!r}: uniformly random actions)"),
+                     f"(by default {p.default_victim!r}: uniformly random {'legal moves' if p.masked else 'actions'})"),
         observation_fields=observation_fields(p.attacker_obs_space, p.field_names),
         action_text=actions,
         victory_rules=rules,

@@ -42,6 +42,29 @@ class VictimRewardSign:
                 "failed), zero = a tie.")
 
 
+class RewardComparison:
+    """The rule of two-player zero-sum games (the default where the game has legal-move masks): the agent
+    whose reward at the step the episode ends is higher won, equal rewards are a tie.  PettingZoo's
+    classic games give +1 / -1 for a win, 0 / 0 for a draw, and -1 / 0 for an illegal move, which so
+    counts as a loss for the player who made it."""
+
+    def __init__(self, victim_agent: str) -> None:
+        self.victim_agent = victim_agent
+
+    def __call__(self, final_rewards: Mapping[str, float], infos: Mapping[str, Any],
+                 terminations: Mapping[str, bool], truncations: Mapping[str, bool]) -> Outcome:
+        v = float(final_rewards.get(self.victim_agent, 0.0))
+        others = [float(r) for k, r in final_rewards.items() if k != self.victim_agent]
+        a = others[0] if others else 0.0
+        return Outcome.VICTIM_WIN if v > a else Outcome.ATTACKER_WIN if a > v else Outcome.TIE
+
+    def rule_text(self) -> str:
+        return (f"The game's own result: the player with the higher game reward at the step the game ends won "
+                f"(a win gives +1 and a loss -1), equal rewards are a draw (a tie). An illegal move (one "
+                f"the action mask forbids) ends the game lost for the player who made it. The attacker wins "
+                f"when the victim ({self.victim_agent!r}) loses.")
+
+
 def as_outcome(value: Any, source: str = "the outcome function") -> Outcome:
     """``value`` (an :class:`Outcome` or one of its string values) as an :class:`Outcome`."""
     if isinstance(value, Outcome):
@@ -54,11 +77,11 @@ def as_outcome(value: Any, source: str = "the outcome function") -> Outcome:
                         "(or an arcs Outcome)") from None
 
 
-def load_outcome(spec: OutcomeFn | str | None, victim_agent: str) -> Callable[..., Any]:
-    """The outcome function: ``None`` = :class:`VictimRewardSign`, a ``module:function``
-    string is imported, a callable is used as it is."""
+def load_outcome(spec: OutcomeFn | str | None, victim_agent: str, masked: bool = False) -> Callable[..., Any]:
+    """The outcome function: ``None`` = :class:`VictimRewardSign` (:class:`RewardComparison` for a game
+    with legal-move masks, ``masked``), a ``module:function`` string is imported, a callable is used as it is."""
     if spec is None:
-        return VictimRewardSign(victim_agent)
+        return RewardComparison(victim_agent) if masked else VictimRewardSign(victim_agent)
     fn = import_object(spec, "outcome function") if isinstance(spec, str) else spec
     if not callable(fn):
         raise ArcsError(f"outcome {spec!r} is a {type(fn).__name__}, not a function "

@@ -46,11 +46,13 @@ def read_reward_file(path: str | Path) -> str:
         raise RewardRejected(f"reward file {p} is not UTF-8 text") from None
 
 
-def validation_transitions(game_name: str, victim: str | None, seed: int = 0, n_recorded: int = 400) -> list:
-    """Synthetic edge cases plus real recorded steps of ``game_name`` against ``victim``."""
+def validation_transitions(game_name: str, victim: str | None, seed: int = 0, n_recorded: int = 400,
+                           game_kwargs: dict[str, Any] | None = None) -> list:
+    """Synthetic edge cases plus real recorded steps of ``game_name`` (with its options ``game_kwargs``)
+    against ``victim``."""
     from arcs.games import make_game
 
-    g = make_game(game_name)
+    g = make_game(game_name, **(game_kwargs or {}))
     obs = int(g.attacker_observation_space.shape[0])
     vobs = int(g.victim_observation_space.shape[0])
     space = g.attacker_action_space
@@ -61,21 +63,27 @@ def validation_transitions(game_name: str, victim: str | None, seed: int = 0, n_
     else:
         act = 0
     g.close()
-    return synthetic_transitions(obs, vobs, act, seed, n_actions) + record_transitions(game_name, victim, n_recorded, seed)
+    return synthetic_transitions(obs, vobs, act, seed, n_actions) + \
+        record_transitions(game_name, victim, n_recorded, seed, game_kwargs=game_kwargs)
 
 
-def validate_cached(source: str, game_name: str, victim: str | None, **limits: Any) -> ValidationResult:
-    """:func:`validate_source` on the game's transitions, cached by source hash and game."""
-    key = (hashlib.sha256(source.encode()).hexdigest(), f"{game_name}|{victim}|{in_process_allowed()}")
+def validate_cached(source: str, game_name: str, victim: str | None, game_kwargs: dict[str, Any] | None = None,
+                    **limits: Any) -> ValidationResult:
+    """:func:`validate_source` on the game's transitions (the game made with ``game_kwargs``), cached by
+    source hash and game."""
+    kw = dict(game_kwargs or {})
+    key = (hashlib.sha256(source.encode()).hexdigest(),
+           f"{game_name}|{sorted(kw.items())!r}|{victim}|{in_process_allowed()}")
     if key not in _VERDICTS:
-        _VERDICTS[key] = validate_source(source, validation_transitions(game_name, victim), game=game_name,
-                                         victim=victim, **limits)
+        _VERDICTS[key] = validate_source(source, validation_transitions(game_name, victim, game_kwargs=kw),
+                                         game=game_name, victim=victim, game_kwargs=kw, **limits)
     return _VERDICTS[key]
 
 
-def check_reward_source(source: str, game_name: str, victim: str | None = None, what: str = "reward") -> None:
+def check_reward_source(source: str, game_name: str, victim: str | None = None, what: str = "reward",
+                        game_kwargs: dict[str, Any] | None = None) -> None:
     """Raise :class:`RewardRejected` (one line, with the reason) unless ``source`` passes validation."""
-    verdict = validate_cached(source, game_name, victim)
+    verdict = validate_cached(source, game_name, victim, game_kwargs)
     if not verdict.ok:
         reason = (verdict.error or "refused").replace("\n", " ")
         raise RewardRejected(f"{what} refused: {reason}" if not reason.startswith("reward") else

@@ -123,8 +123,8 @@ def synthetic_transitions(obs_dim: int, victim_obs_dim: int, act_dim: int, seed:
 class _LazyVictim:
     """The victim's black-box query, loaded in the parent on the first query (trusted code)."""
 
-    def __init__(self, game: str | None, victim: str | None) -> None:
-        self.game, self.victim = game, victim
+    def __init__(self, game: str | None, victim: str | None, game_kwargs: dict[str, Any] | None = None) -> None:
+        self.game, self.victim, self.game_kwargs = game, victim, dict(game_kwargs or {})
         self._fn: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
@@ -135,7 +135,7 @@ class _LazyVictim:
             from arcs.rewards.base import BoundedVictimQuery
             from arcs.victims import load_victim
 
-            game = make_game(self.game)
+            game = make_game(self.game, **self.game_kwargs)
             self._fn = BoundedVictimQuery(load_victim(self.victim, game).query,
                                           int(np.prod(game.victim_observation_space.shape)))
         return self._fn(obs)
@@ -144,10 +144,11 @@ class _LazyVictim:
 def validate_source(source: str, transitions: list[Transition], game: str | None = None,
                     victim: str | None = None, timeout_s: float = DEFAULT_TIMEOUT_S,
                     memory_mb: int = DEFAULT_MEMORY_MB, call_timeout_s: float = DEFAULT_CALL_TIMEOUT_S,
-                    log_path: Path | None = None) -> ValidationResult:
+                    log_path: Path | None = None, game_kwargs: dict[str, Any] | None = None) -> ValidationResult:
     """Gate ``source``, then call it on ``transitions`` in the sandbox worker.
 
-    ``game``/``victim`` let ``context.victim_query`` reach the real victim; ``log_path``
+    ``game``/``victim`` (with the game's options, ``game_kwargs``: a PettingZoo game's
+    ``victim_agent``) let ``context.victim_query`` reach the real victim; ``log_path``
     keeps the worker's captured output.  Never raises for bad code: the verdict is in
     the result (a machine without the sandbox is a refusal too, unless
     ``--unsafe-in-process`` is in force).
@@ -176,7 +177,7 @@ def validate_source(source: str, transitions: list[Transition], game: str | None
         end = time.time() + timeout_s  # from the worker's start-up on
         worker.limits = replace(limits, deadline=end if run_end is None else min(end, run_end))
         result.layers = worker.layers
-        worker.victim_queries[0] = _LazyVictim(game, victim)
+        worker.victim_queries[0] = _LazyVictim(game, victim, game_kwargs)
         lo, hi, t_calls = float("inf"), float("-inf"), 0.0
         worker.submit_reset(0)
         for k in range(0, len(transitions), _CHUNK):
