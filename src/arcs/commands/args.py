@@ -128,8 +128,8 @@ def settle_step_limit(cfg: Any) -> None:
     )
 
     game = make_game(cfg.game, **cfg.game_kwargs)
-    if not isinstance(game, PettingZooGame) or env_step_limit(game.env) is not None:
-        return
+    if not isinstance(game, PettingZooGame) or env_step_limit(game.env) is not None or game.rule_limit:
+        return  # not a PettingZoo game, or its limit is known (the env's own, or a known board's rules)
     found = probe_step_limit(game.env)
     if found is not None:
         cfg.game_kwargs["max_steps"] = found

@@ -278,3 +278,23 @@ def test_the_reward_search_and_critical_states_run_on_a_board_game(tmp_path, mon
     code = next((run / "search").rglob("reward.py")).read_text()
     assert "open_threes" in code or "centre_control" in code  # composed from the board's own features
     assert not list(run.rglob("error.txt"))
+
+
+def test_a_known_board_has_its_rules_step_limit_and_a_given_limit_reaches_the_adapter():
+    assert c4().max_steps == 42 and make_game(TTT, victim_agent="player_1").max_steps == 9
+    assert c4().critical_defaults.c1 <= 4  # the perturbed-step bounds scale with a 42-turn game, not 1000
+    assert make_game(C4, victim_agent="player_1", max_steps=30).max_steps == 30  # the env refuses it: arcs keeps it
+
+
+def test_a_python_victim_reads_the_mask_from_its_observation(tmp_path):
+    (tmp_path / "lowest.py").write_text(
+        "import numpy as np\n"
+        "def act(obs):\n"
+        "    legal = np.flatnonzero(obs[-7:] > 0.5)\n"
+        "    return int(legal[0]) if len(legal) else 0\n")
+    game = c4(victim_agent="player_0")  # it moves first; both seats play the lowest legal column
+    victim = load_victim(f"py:{tmp_path / 'lowest.py'}:act", game)
+    res, moves = play(game, victim, load_victim("zero", game), 0)
+    assert "illegal" not in res.info["reason"]
+    # column 0 fills with alternating stones after 3 moves each; the mask then moves the victim to column 1
+    assert [m for who, o, m in moves if who == "victim" and o[-7:].any()][:4] == [0, 0, 0, 1]

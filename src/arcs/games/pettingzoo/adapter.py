@@ -31,7 +31,7 @@ from arcs.games.base import (
     StepResult,
 )
 from arcs.games.masks import legal, masked_references
-from arcs.games.pettingzoo.boards import board_features
+from arcs.games.pettingzoo.boards import board_features, board_plies
 from arcs.games.pettingzoo.compat import as_parallel, is_pettingzoo_env
 from arcs.games.pettingzoo.describe import (
     DescriptionParts,
@@ -142,7 +142,9 @@ class PettingZooGame:
                                                                  self.attacker_action_space)
         self._layouts: dict[str, ObsLayout] = {v: vl, a: al}
         self.victim_mask_size, self.attacker_mask_size = vl.mask, al.mask  # arcs.games.masks
-        self.max_steps = int(max_steps) if max_steps is not None else env_step_limit(self.env) or DEFAULT_MAX_STEPS
+        self.rule_limit = board_plies(al)  # a known board's longest game, a step limit by its rules
+        self.max_steps = int(max_steps) if max_steps is not None else \
+            env_step_limit(self.env) or self.rule_limit or DEFAULT_MAX_STEPS
         if self.max_steps < 1:
             raise ArcsError(f"max_steps must be at least 1, got {max_steps}")
         self.critical_defaults = scaled_critical_defaults(self.max_steps)

@@ -50,9 +50,25 @@ def connect_four_features() -> tuple[Feature, ...]:
     )
 
 
+def _board(layout: ObsLayout) -> str | None:
+    """Which known board the layout shows: ``connect_four`` (a 6 x 7 x 2 board, 7 moves), ``tictactoe``
+    (3 x 3 x 2, 9 moves), else None."""
+    if not layout.mask or layout.keys[:1] != ("observation",):
+        return None
+    shape = getattr(layout.spaces[0], "shape", None)
+    if shape == (ROWS, COLS, 2) and layout.mask == COLS:
+        return "connect_four"
+    if shape == (3, 3, 2) and layout.mask == 9:
+        return "tictactoe"
+    return None
+
+
 def board_features(layout: ObsLayout) -> tuple[Feature, ...]:
-    """The default features of a board the layout shows (Connect Four: a 6 x 7 x 2 board and 7 moves), else none."""
-    if layout.mask == COLS and layout.keys[:1] == ("observation",) and \
-            getattr(layout.spaces[0], "shape", None) == (ROWS, COLS, 2):
-        return connect_four_features()
-    return ()
+    """The default features of a board the layout shows (Connect Four), else none."""
+    return connect_four_features() if _board(layout) == "connect_four" else ()
+
+
+def board_plies(layout: ObsLayout) -> int | None:
+    """The most turns a game on the board the layout shows can last (one stone or mark a turn, a full
+    board ends it): 42 on Connect Four, 9 on tic-tac-toe; None for another layout."""
+    return {"connect_four": ROWS * COLS, "tictactoe": 9}.get(_board(layout) or "")

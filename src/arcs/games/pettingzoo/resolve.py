@@ -83,7 +83,14 @@ def build_game(factory: Any, label: str, **kwargs: Any) -> Game:
                         "class that returns a PettingZoo env or an arcs Game")
     adapter_kwargs = _adapter_kwargs(factory, kwargs)
     _check_factory_kwargs(factory, label, kwargs)
-    obj = factory(**kwargs)
+    try:
+        obj = factory(**kwargs)
+    except TypeError as exc:  # a **kwargs factory that passes a shared argument on to code that refuses it
+        refused = [k for k in SHARED_KWARGS if k in kwargs and f"'{k}'" in str(exc)]
+        if not refused:
+            raise
+        adapter_kwargs.update({k: kwargs.pop(k) for k in refused})
+        obj = factory(**kwargs)
     if isinstance(obj, Game):
         if adapter_kwargs:
             raise ArcsError(f"{label} gives an arcs Game, which takes no {', '.join(adapter_kwargs)}: "
