@@ -298,3 +298,19 @@ def test_a_python_victim_reads_the_mask_from_its_observation(tmp_path):
     assert "illegal" not in res.info["reason"]
     # column 0 fills with alternating stones after 3 moves each; the mask then moves the victim to column 1
     assert [m for who, o, m in moves if who == "victim" and o[-7:].any()][:4] == [0, 0, 0, 1]
+
+
+@pytest.mark.slow
+def test_sharded_masked_training_collects_the_same_rollouts_as_one_process(tiny_ppo):
+    """The masks travel with the policy snapshot to the shards: two shards give the same training, bit for
+    bit, as one process (every env samples from its own stream)."""
+    import dataclasses
+
+    from arcs.train.ppo import train
+
+    spec = EnvSpec(C4, game_kwargs={"victim_agent": "player_1"}, reward="sparse")
+    one = train(spec, dataclasses.replace(tiny_ppo, vec_env="dummy"), 256, seed=3)
+    two = train(spec, dataclasses.replace(tiny_ppo, vec_env="shards", shards=2), 256, seed=3)
+    for a, b in zip(one.model.policy.parameters(), two.model.policy.parameters(), strict=True):
+        assert np.array_equal(a.detach().numpy(), b.detach().numpy())
+    assert np.array_equal(one.model.rollout_buffer.action_masks, two.model.rollout_buffer.action_masks)
