@@ -314,3 +314,23 @@ def test_sharded_masked_training_collects_the_same_rollouts_as_one_process(tiny_
     for a, b in zip(one.model.policy.parameters(), two.model.policy.parameters(), strict=True):
         assert np.array_equal(a.detach().numpy(), b.detach().numpy())
     assert np.array_equal(one.model.rollout_buffer.action_masks, two.model.rollout_buffer.action_masks)
+
+
+def test_the_critical_state_perturbation_replaces_the_victims_move_by_a_random_legal_one():
+    from arcs.critical.perturbation import Arena, play
+
+    arena = Arena(EnvSpec(C4, victim="minimax", game_kwargs={"victim_agent": "player_1"}))
+    game, step, seen = arena.game, arena.game.step, []
+
+    def watched(victim_action, attacker_action):
+        vo = game._last_obs[game.victim_agent]
+        if vo[-7:].any():
+            seen.append(bool(legal(vo, 7)[int(victim_action)]))
+        res = step(victim_action, attacker_action)
+        assert "illegal" not in res.info.get("reason", "")
+        return res
+
+    game.step = watched
+    zero = lambda obs: np.asarray(int(np.argmax(legal(obs, 7))))  # noqa: E731
+    episodes = [play(arena, zero, lambda t, o, rng: True, seed) for seed in range(10)]
+    assert all(seen) and len(seen) > 30 and sum(e.perturbed for e in episodes) >= len(seen)
