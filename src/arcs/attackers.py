@@ -75,8 +75,9 @@ def resolve_attacker(spec: str | Path, game: Any, deterministic: bool = True, se
     if text == "zero":
         from arcs.train.policies import attacker_function
 
-        if mask_size(game):  # a board game: the lowest legal move (arcs.games.masks)
-            first = lambda obs: first_legal(np.asarray(obs)[None], mask_size(game))[0]  # noqa: E731
+        n = mask_size(game)
+        if n:  # a board game: the lowest legal move (arcs.games.masks)
+            first = lambda obs: first_legal(np.asarray(obs)[None], n)[0]  # noqa: E731
             return Attacker("zero", first, _batched(first))
         zero = attacker_function(None, None, space)
         return Attacker("zero", zero, _batched(zero))

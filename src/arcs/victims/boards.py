@@ -25,8 +25,8 @@ import numpy as np
 
 from arcs.errors import ArcsError
 from arcs.games.masks import legal, mask_size
+from arcs.games.pettingzoo.boards import COLS, ROWS
 
-ROWS, COLS = 6, 7
 COL_BITS = ROWS + 1  # a spare bit on top of each column keeps the shifts of one column out of the next
 BOTTOM = sum(1 << (c * COL_BITS) for c in range(COLS))
 BOARD = BOTTOM * ((1 << ROWS) - 1)  # every playable cell
@@ -205,22 +205,24 @@ def _tictactoe(obs: np.ndarray) -> tuple[tuple[int, int], ...]:
     return tictactoe_values(cells)
 
 
-# (observation entries before the mask, mask size) -> (game, values maker taking the depth or None)
-GAMES: dict[tuple[int, int], tuple[str, Any]] = {
-    (ROWS * COLS * 2, COLS): ("connect four", _connect_four),
-    (18, 9): ("tic-tac-toe", None),
+# a game's ``victim_board`` (arcs.games.pettingzoo.boards.board_kind) -> (its name, the values maker taking
+# the depth, or None for a full search)
+GAMES: dict[str, tuple[str, Any]] = {
+    "connect_four": ("connect four", _connect_four),
+    "tictactoe": ("tic-tac-toe", None),
 }
 
 
 def load_minimax_victim(arg: str, game: Any, stochastic: bool = False, seed: int | None = None) -> MinimaxVictim:
-    """``minimax[:DEPTH]`` for ``game``'s victim seat (a Connect Four or tic-tac-toe board)."""
+    """``minimax[:DEPTH]`` for ``game``'s victim seat (a Connect Four or tic-tac-toe board, as the game's
+    ``victim_board`` names it)."""
+    board = getattr(game, "victim_board", None)
+    if board not in GAMES:
+        known = " and ".join(name for name, _ in GAMES.values())
+        raise ArcsError(f"the minimax victim plays {known} (PettingZoo classic: pettingzoo.classic.connect_four_v3:env, "
+                        f"pettingzoo.classic.tictactoe_v3:env); game {game.name}'s victim seat is on neither board")
     n = mask_size(game, "victim")
-    size = int(np.prod(game.victim_observation_space.shape)) - n
-    known = ", ".join(f"{name} ({b} board entries + a mask of {m})" for (b, m), (name, _) in GAMES.items())
-    if not n or (size, n) not in GAMES:
-        raise ArcsError(f"the minimax victim plays {known}; game {game.name}'s victim sees {size} entries and a "
-                        f"mask of {n} (a PettingZoo classic env: pettingzoo.classic.connect_four_v3:env)")
-    name, make = GAMES[(size, n)]
+    name, make = GAMES[board]
     if make is None:
         if arg:
             raise ArcsError(f"minimax on {name} searches the whole game; it takes no depth (got {arg!r})")

@@ -31,7 +31,7 @@ from arcs.games.base import (
     StepResult,
 )
 from arcs.games.masks import legal, masked_references
-from arcs.games.pettingzoo.boards import board_features, board_plies
+from arcs.games.pettingzoo.boards import board_features, board_kind, board_plies
 from arcs.games.pettingzoo.compat import as_parallel, is_pettingzoo_env
 from arcs.games.pettingzoo.describe import (
     DescriptionParts,
@@ -142,6 +142,7 @@ class PettingZooGame:
                                                                  self.attacker_action_space)
         self._layouts: dict[str, ObsLayout] = {v: vl, a: al}
         self.victim_mask_size, self.attacker_mask_size = vl.mask, al.mask  # arcs.games.masks
+        self.victim_board = board_kind(vl)  # a known board the victim seat plays on (arcs.victims.boards)
         self.rule_limit = board_plies(al)  # a known board's longest game, a step limit by its rules
         self.max_steps = int(max_steps) if max_steps is not None else \
             env_step_limit(self.env) or self.rule_limit or DEFAULT_MAX_STEPS

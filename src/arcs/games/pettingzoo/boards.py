@@ -50,9 +50,10 @@ def connect_four_features() -> tuple[Feature, ...]:
     )
 
 
-def _board(layout: ObsLayout) -> str | None:
+def board_kind(layout: ObsLayout) -> str | None:
     """Which known board the layout shows: ``connect_four`` (a 6 x 7 x 2 board, 7 moves), ``tictactoe``
-    (3 x 3 x 2, 9 moves), else None."""
+    (3 x 3 x 2, 9 moves), else None.  A game names its victim seat's board as ``victim_board``, which
+    the minimax victims (:mod:`arcs.victims.boards`) play."""
     if not layout.mask or layout.keys[:1] != ("observation",):
         return None
     shape = getattr(layout.spaces[0], "shape", None)
@@ -65,10 +66,10 @@ def _board(layout: ObsLayout) -> str | None:
 
 def board_features(layout: ObsLayout) -> tuple[Feature, ...]:
     """The default features of a board the layout shows (Connect Four), else none."""
-    return connect_four_features() if _board(layout) == "connect_four" else ()
+    return connect_four_features() if board_kind(layout) == "connect_four" else ()
 
 
 def board_plies(layout: ObsLayout) -> int | None:
     """The most turns a game on the board the layout shows can last (one stone or mark a turn, a full
     board ends it): 42 on Connect Four, 9 on tic-tac-toe; None for another layout."""
-    return {"connect_four": ROWS * COLS, "tictactoe": 9}.get(_board(layout) or "")
+    return {"connect_four": ROWS * COLS, "tictactoe": 9}.get(board_kind(layout) or "")

@@ -85,11 +85,6 @@ def observation_layout(agent: str, space: Any, action_space: Any = None) -> tupl
     return gym.spaces.Box(low, high, dtype=np.float32), layout
 
 
-def flat_observation_space(agent: str, space: Any, action_space: Any = None) -> gym.spaces.Box:
-    """The 1-D ``float32`` Box arcs gives for ``agent``'s observation ``space`` (see :func:`observation_layout`)."""
-    return observation_layout(agent, space, action_space)[0]
-
-
 def flatten_observation(obs: Any, layout: ObsLayout | None = None) -> np.ndarray:
     """An agent's observation as arcs sees it: 1-D ``float32`` (a Dict's fields laid out by ``layout``)."""
     if layout is None or not layout.keys:
