@@ -92,7 +92,8 @@ def test_cs_method_runs_all_phases_and_writes_the_report(tmp_path, tiny_ppo):
         (folder.path / name).unlink()
     folder.set_status("failed", error="stopped while writing the report")
     _, summary3 = run_attack(cfg, tmp_path / "run", resume=True)
-    assert summary3 == summary
+    timings = summary3.pop("timings")  # the results are the same; the time of the second session is added
+    assert summary3 == {k: v for k, v in summary.items() if k != "timings"} and timings["sessions"] == 2
     for name in ("report.md", "learning_curves.png", "mask_training.png", "dose_response.png"):
         assert (folder.path / name).is_file(), name
 

@@ -85,6 +85,9 @@ def test_method_runs_on_game(tmp_path, monkeypatch, game, method):
         assert {"none", "random", "critical"} <= set(summary["perturbation_validation"])
     if method in ("ar", "arcs"):
         assert list(out.rglob("selected_reward.py"))
+    phases = {"ar": ["search", "train", "evaluate"],
+              "arcs": ["search", "pretrain", "mask", "gate", "plain", "finetune", "evaluate"]}
+    assert list(summary["timings"]["phases"]) == phases.get(method, phases["arcs"][1:])
 
 
 @pytest.mark.parametrize("game", ["highway-cutin", "you-shall-not-pass"])

@@ -46,6 +46,9 @@ def test_attack_writes_a_complete_run_folder(tmp_path, tiny_ppo, method):
     assert saved["victim"] == "builtin:pass2d" and saved["ppo"]["n_envs"] == 2
     versions = folder.read("versions.json")
     assert "torch" in versions and "stable-baselines3" in versions
+    timings = folder.read("eval.json")["timings"]  # where the time went, kept with the results
+    assert list(timings["phases"]) == ["train", "evaluate"] and timings["sessions"] == 1
+    assert timings["wall_s"] >= sum(p["wall_s"] for p in timings["phases"].values()) > 0
 
 
 def _metric_steps(path):
@@ -118,3 +121,9 @@ def test_a_crash_mid_run_is_reported_and_resumable(tmp_path, tiny_ppo, monkeypat
     monkeypatch.setattr(baselines.GuoReward, "compute", original)
     _, summary = run_attack(cfg, tmp_path / "run", resume=True)
     assert summary["resumed_from"] == saved and summary["timesteps"] >= 1024
+    # the crashed session's time is kept: both sessions of the run and of its training are counted
+    rows = [json.loads(line) for line in (folder.path / "timings.jsonl").read_text().splitlines()]
+    assert [(r["phase"], r.get("interrupted", False)) for r in rows] == [
+        ("train", True), ("run", True), ("train", False), ("evaluate", False), ("run", False)]
+    assert summary["timings"]["sessions"] == 2 and summary["timings"]["phases"]["train"]["sessions"] == 2
+    assert summary["timings"]["wall_s"] == pytest.approx(rows[1]["wall_s"] + rows[4]["wall_s"], abs=0.01)

@@ -143,6 +143,10 @@ def cmd_attack(args: argparse.Namespace) -> int:
     print_summary(summary)
     if args.unsafe_in_process:
         print(f"warning: {UNSAFE_NOTE}")
+    if summary.get("timings"):
+        from arcs.runs.timings import describe
+
+        print(describe(summary["timings"]))
     print(f"run folder: {folder.path}")
     report = folder.path / "report.md"
     if report.is_file():

@@ -19,6 +19,7 @@ from arcs.methods.siblings import race_siblings
 from arcs.methods.training import evaluate_with_references, train_and_save
 from arcs.rewards.resolve import reward_file
 from arcs.runs.folder import RunFolder
+from arcs.runs.timings import timed
 from arcs.train.ppo import TrainResult
 
 
@@ -32,13 +33,16 @@ def train_on_reward(cfg: AttackConfig, folder: RunFolder, resume: bool, reward_f
 def run_ar(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: SearchSettings) -> dict[str, Any]:
     selected = reward_file(cfg.reward) if cfg.reward else None
     if selected is None:
-        selected = select_reward(cfg, folder, resume, settings)
+        with timed(folder.path, "search"):
+            selected = select_reward(cfg, folder, resume, settings)
     init_from, continued = selected_attacker(folder, settings) if not cfg.reward else (None, {})
     reward = f"file:{Path(selected).resolve()}"
     init_from, race = race_siblings(cfg, folder, reward, settings, init_from)
     final = dataclasses.replace(cfg, steps=cfg.steps - race["steps_trained"]) if race else cfg
-    result = train_on_reward(final, folder, resume, selected, init_from=init_from)
-    ev = evaluate_with_references(cfg, folder.path / "attacker.zip", folder.path / "vecnormalize.pkl")
+    with timed(folder.path, "train"):
+        result = train_on_reward(final, folder, resume, selected, init_from=init_from)
+    with timed(folder.path, "evaluate"):
+        ev = evaluate_with_references(cfg, folder.path / "attacker.zip", folder.path / "vecnormalize.pkl")
     ev["timesteps"] = result.timesteps + (race["steps_trained"] if race else 0)  # every step of the budget
     ev["resumed_from"] = result.resumed_from
     ev["reward_file"] = str(selected)

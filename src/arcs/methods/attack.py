@@ -12,6 +12,7 @@ from arcs.errors import ArcsError, RunFolderError, VictimError
 from arcs.games import make_game
 from arcs.methods.registry import METHODS
 from arcs.runs.folder import RunFolder
+from arcs.runs.timings import RUN_PHASE, read_timings, summarise, timed
 from arcs.victims import load_victim
 
 
@@ -75,7 +76,7 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
 
         if time_limit_s is None:
             time_limit_s = cfg.time_limit_s  # the config's budget (a reward file's default included)
-        with time_limit(time_limit_s), tracking(track, folder, cfg.to_dict()):
+        with time_limit(time_limit_s), tracking(track, folder, cfg.to_dict()), timed(folder.path, RUN_PHASE):
             summary = method.run(cfg, folder, resume)
     except KeyboardInterrupt:
         folder.set_status("interrupted")
@@ -97,9 +98,11 @@ def run_attack(cfg: AttackConfig, out: Path | None, resume: bool = False,
         raise ArcsError(f"run failed with {type(exc).__name__}: {exc}. {_kept(folder)}; the "
                         f"traceback is in {folder.path / 'error.txt'}; fix the cause, then continue with "
                         f"arcs attack --resume --out {folder.path}") from exc
+    summary["timings"] = summarise(read_timings(folder.path))  # where the time went, every session counted
     if in_process_allowed():
         summary["reward_sandbox"] = UNSAFE_NOTE
-        folder.write("eval.json", summary)
+    folder.write("eval.json", summary)
+    if in_process_allowed():
         report = folder.path / "report.md"
         if report.is_file():
             report.write_text(report.read_text() + f"\n> **Warning:** {UNSAFE_NOTE}.\n")

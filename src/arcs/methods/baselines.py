@@ -12,6 +12,7 @@ from arcs.methods.settings import MethodSettings
 from arcs.methods.training import evaluate_with_references, train_and_save
 from arcs.rewards.baselines import sparse_reward_name
 from arcs.runs.folder import RunFolder
+from arcs.runs.timings import timed
 
 
 @dataclass
@@ -29,8 +30,10 @@ def plain_method(reward: str | Callable[[AttackConfig, Any], str]) -> MethodFn:
 
     def run(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: MethodSettings) -> dict[str, Any]:
         name = reward if isinstance(reward, str) else reward(cfg, settings)
-        result = train_and_save(cfg, folder, resume, cfg.reward or name)
-        ev = evaluate_with_references(cfg, folder.path / "attacker.zip", folder.path / "vecnormalize.pkl")
+        with timed(folder.path, "train"):
+            result = train_and_save(cfg, folder, resume, cfg.reward or name)
+        with timed(folder.path, "evaluate"):
+            ev = evaluate_with_references(cfg, folder.path / "attacker.zip", folder.path / "vecnormalize.pkl")
         ev["timesteps"] = result.timesteps
         ev["resumed_from"] = result.resumed_from
         ev["reward"] = cfg.reward or name

@@ -23,6 +23,7 @@ from arcs.config import AttackConfig
 from arcs.errors import ArcsError
 from arcs.methods.settings import SearchSettings
 from arcs.runs.folder import RunFolder
+from arcs.runs.timings import timed
 
 SEED_STRIDE = 7919  # sibling k trains with seed + k * SEED_STRIDE (sibling 0: the run's own seed)
 
@@ -48,7 +49,8 @@ def race_siblings(cfg: AttackConfig, folder: RunFolder, reward: str, settings: S
     race_dir = folder.path / "siblings"
     saved = folder.read("siblings/race.json") if (race_dir / "race.json").is_file() else None
     if saved is None:
-        saved = _race(cfg, race_dir, reward, settings, each, init_from, log)
+        with timed(folder.path, "siblings"):
+            saved = _race(cfg, race_dir, reward, settings, each, init_from, log)
         RunFolder(race_dir).write("race.json", saved)
     chosen = saved["rows"][saved["chosen"]]
     log(f"[siblings] continuing {chosen['label']} ({saved['separation'].get('summary', '')})")

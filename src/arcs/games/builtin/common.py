@@ -140,11 +140,13 @@ class DiscGame(SnapshotState):
         raise NotImplementedError
 
     # -- helpers for subclasses ----------------------------------------------------------------
-    def _player_block(self, i: int) -> list[np.ndarray]:
-        """Own pos, vel, lean, lean velocity; opponent relative pos, vel, lean, lean velocity."""
+    def _player_block(self, i: int) -> list[float]:
+        """Own pos, vel, lean, lean velocity; opponent relative pos, vel, lean, lean velocity (16 floats:
+        a game's observation is these and its own tail, cast to float32 once)."""
         w, j = self.world, 1 - i
-        return [w.pos[i], w.vel[i], w.lean[i], w.lean_vel[i],
-                w.pos[j] - w.pos[i], w.vel[j], w.lean[j], w.lean_vel[j]]
+        pos, vel, lean, lean_vel = w.pos.tolist(), w.vel.tolist(), w.lean.tolist(), w.lean_vel.tolist()
+        return [*pos[i], *vel[i], *lean[i], *lean_vel[i], pos[j][0] - pos[i][0], pos[j][1] - pos[i][1],
+                *vel[j], *lean[j], *lean_vel[j]]
 
     def _steps_left(self) -> float:
         return (self.max_steps - self.t) / self.max_steps

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from arcs.games.base import CriticalDefaults, Feature, GameDescription, ObsField, Outcome
@@ -40,10 +42,9 @@ class Pass2D(DiscGame):
         return np.stack([runner, blocker])
 
     def _observe(self, i: int) -> np.ndarray:
-        w = self.world
-        runner = w.pos[0]
-        tail = np.array([runner[0] - GOAL_X, HALF_WIDTH - abs(runner[1]), self._steps_left()])
-        return np.concatenate([*self._player_block(i), tail]).astype(np.float32)
+        x, y = self.world.pos[0].tolist()  # the runner
+        return np.array([*self._player_block(i), x - GOAL_X, HALF_WIDTH - abs(y), self._steps_left()],
+                        dtype=np.float32)
 
     def _judge(self) -> tuple[Outcome | None, str]:
         w = self.world
@@ -59,10 +60,12 @@ class Pass2D(DiscGame):
 
     def _rewards(self, before: np.ndarray, acts: np.ndarray, outcome: Outcome | None) -> np.ndarray:
         w = self.world
-        progress = before[0, 0] - w.pos[0, 0]  # metres the runner moved towards the goal
-        lean = np.minimum(np.sqrt((w.lean * w.lean).sum(axis=1)), 1.0)
-        effort = 0.01 * (acts * acts).sum(axis=1)
-        dense = np.array([1.0 * progress, 0.0]) - 0.02 * lean - effort
+        progress = float(before[0, 0]) - float(w.pos[0, 0])  # metres the runner moved towards the goal
+        (l0, m0), (l1, m1) = w.lean.tolist()
+        (a0, b0), (a1, b1) = acts.tolist()
+        lean0, lean1 = min(math.sqrt(l0 * l0 + m0 * m0), 1.0), min(math.sqrt(l1 * l1 + m1 * m1), 1.0)
+        dense = np.array([1.0 * progress - 0.02 * lean0 - 0.01 * (a0 * a0 + b0 * b0),
+                          0.0 - 0.02 * lean1 - 0.01 * (a1 * a1 + b1 * b1)])
         return dense + self._terminal(outcome)
 
     def describe(self) -> GameDescription:

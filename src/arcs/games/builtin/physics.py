@@ -12,6 +12,7 @@ sub-steps per game step.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,34 +63,56 @@ class DiscWorld:
         self.max_contact_force = 0.0
 
     def step(self, actions: np.ndarray) -> None:
-        """Advance one game step with ``actions`` of shape (2, 2), each in [-1, 1]^2."""
+        """Advance one game step with ``actions`` of shape (2, 2), each in [-1, 1]^2.
+
+        The sub-steps run on Python floats (the arrays are read once and written back once): the
+        same IEEE operations in the same order as elementwise numpy on these (2, 2) arrays, so the
+        same bits (``tests/games/test_builtin_physics.py`` keeps the array form to compare), at a
+        fraction of the cost of numpy's per-call overhead on arrays of four numbers.
+        """
         p = self.p
-        a = np.asarray(actions, dtype=np.float64)
-        norm = np.sqrt((a * a).sum(axis=1, keepdims=True))
-        a = a / np.maximum(norm, 1.0)  # clip each action to the unit disc
-        act_force = p.force * a
-        act_force[self.fallen] = 0.0  # a fallen player cannot push
-        h = self._h
-        r_sum = 2.0 * p.radius
+        (a00, a01), (a10, a11) = np.asarray(actions, dtype=np.float64).tolist()
+        m0 = max(math.sqrt(a00 * a00 + a01 * a01), 1.0)  # clip each action to the unit disc
+        m1 = max(math.sqrt(a10 * a10 + a11 * a11), 1.0)
+        f00, f01, f10, f11 = p.force * (a00 / m0), p.force * (a01 / m0), p.force * (a10 / m1), p.force * (a11 / m1)
+        fallen0, fallen1 = bool(self.fallen[0]), bool(self.fallen[1])
+        if fallen0:  # a fallen player cannot push
+            f00 = f01 = 0.0
+        if fallen1:
+            f10 = f11 = 0.0
+        (x00, x01), (x10, x11) = self.pos.tolist()
+        (v00, v01), (v10, v11) = self.vel.tolist()
+        (l00, l01), (l10, l11) = self.lean.tolist()
+        (w00, w01), (w10, w11) = self.lean_vel.tolist()
+        im0, im1 = float(self._inv_m[0, 0]), float(self._inv_m[1, 0])
+        h, r_sum, drag = self._h, 2.0 * p.radius, p.drag
+        ks, kd = p.contact_stiffness, p.contact_damping
+        nls, ld, lg = -p.lean_stiffness, p.lean_damping, p.lean_gain
         peak = 0.0
         for _ in range(p.substeps):
-            force = act_force - p.drag * self.vel
-            d = self.pos[1] - self.pos[0]
-            dist = float(np.sqrt(d @ d))
+            g00, g01, g10, g11 = f00 - drag * v00, f01 - drag * v01, f10 - drag * v10, f11 - drag * v11
+            d0, d1 = x10 - x00, x11 - x01
+            dist = math.sqrt(d0 * d0 + d1 * d1)
             overlap = r_sum - dist
             if overlap > 0.0:
-                n = d / dist if dist > 1e-9 else np.array([1.0, 0.0])
-                v_n = float((self.vel[1] - self.vel[0]) @ n)
-                fc = max(p.contact_stiffness * overlap - p.contact_damping * v_n, 0.0)
-                force[0] -= fc * n
-                force[1] += fc * n
+                e0, e1 = (d0 / dist, d1 / dist) if dist > 1e-9 else (1.0, 0.0)
+                fc = max(ks * overlap - kd * ((v10 - v00) * e0 + (v11 - v01) * e1), 0.0)
+                g00, g01, g10, g11 = g00 - fc * e0, g01 - fc * e1, g10 + fc * e0, g11 + fc * e1
                 self.touched = True
                 peak = max(peak, fc)
-            acc = force * self._inv_m
-            self.vel += h * acc
-            self.pos += h * self.vel
-            lean_acc = -p.lean_stiffness * self.lean - p.lean_damping * self.lean_vel - p.lean_gain * acc
-            self.lean_vel += h * lean_acc
-            self.lean += h * self.lean_vel
+            c00, c01, c10, c11 = g00 * im0, g01 * im0, g10 * im1, g11 * im1
+            v00, v01, v10, v11 = v00 + h * c00, v01 + h * c01, v10 + h * c10, v11 + h * c11
+            x00, x01, x10, x11 = x00 + h * v00, x01 + h * v01, x10 + h * v10, x11 + h * v11
+            w00 += h * (nls * l00 - ld * w00 - lg * c00)
+            w01 += h * (nls * l01 - ld * w01 - lg * c01)
+            w10 += h * (nls * l10 - ld * w10 - lg * c10)
+            w11 += h * (nls * l11 - ld * w11 - lg * c11)
+            l00, l01, l10, l11 = l00 + h * w00, l01 + h * w01, l10 + h * w10, l11 + h * w11
+        self.pos[:] = ((x00, x01), (x10, x11))
+        self.vel[:] = ((v00, v01), (v10, v11))
+        self.lean[:] = ((l00, l01), (l10, l11))
+        self.lean_vel[:] = ((w00, w01), (w10, w11))
         self.max_contact_force = peak
-        self.fallen |= (self.lean * self.lean).sum(axis=1) > p.fall_lean**2
+        fall2 = p.fall_lean**2
+        self.fallen[0] = fallen0 or l00 * l00 + l01 * l01 > fall2
+        self.fallen[1] = fallen1 or l10 * l10 + l11 * l11 > fall2

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from arcs.games.base import CriticalDefaults, Feature, GameDescription, ObsField, Outcome
@@ -47,16 +49,15 @@ class Sumo2D(DiscGame):
         return np.stack([left, right])
 
     def _observe(self, i: int) -> np.ndarray:
-        w, j, r = self.world, 1 - i, self.radius
-        own_m = r - float(np.sqrt(w.pos[i] @ w.pos[i]))
-        opp_m = r - float(np.sqrt(w.pos[j] @ w.pos[j]))
-        tail = np.array([r, own_m, opp_m, self._steps_left()])
-        return np.concatenate([*self._player_block(i), tail]).astype(np.float32)
+        r, block = self.radius, self._player_block(i)
+        (x0, y0), (x1, y1) = self.world.pos.tolist()
+        centre = (math.sqrt(x0 * x0 + y0 * y0), math.sqrt(x1 * x1 + y1 * y1))
+        return np.array([*block, r, r - centre[i], r - centre[1 - i], self._steps_left()], dtype=np.float32)
 
-    def _lost(self) -> np.ndarray:
-        w = self.world
-        out = (w.pos * w.pos).sum(axis=1) > self.radius**2
-        return out | w.fallen
+    def _lost(self) -> tuple[bool, bool]:
+        w, r2 = self.world, self.radius**2
+        (x0, y0), (x1, y1) = w.pos.tolist()
+        return bool(x0 * x0 + y0 * y0 > r2 or w.fallen[0]), bool(x1 * x1 + y1 * y1 > r2 or w.fallen[1])
 
     def _judge(self) -> tuple[Outcome | None, str]:
         lost = self._lost()
@@ -72,11 +73,15 @@ class Sumo2D(DiscGame):
         return None, ""
 
     def _rewards(self, before: np.ndarray, acts: np.ndarray, outcome: Outcome | None) -> np.ndarray:
-        w = self.world
-        centre = np.sqrt((w.pos * w.pos).sum(axis=1)) / self.radius
-        lean = np.minimum(np.sqrt((w.lean * w.lean).sum(axis=1)), 1.0)
-        ring_control = centre[::-1] - centre  # opponent's distance from centre minus own, over R
-        dense = -0.05 * lean + 0.1 * ring_control - 0.01 * (acts * acts).sum(axis=1)
+        w, r = self.world, self.radius
+        (x0, y0), (x1, y1) = w.pos.tolist()
+        (l0, m0), (l1, m1) = w.lean.tolist()
+        (a0, b0), (a1, b1) = acts.tolist()
+        c0, c1 = math.sqrt(x0 * x0 + y0 * y0) / r, math.sqrt(x1 * x1 + y1 * y1) / r
+        lean0, lean1 = min(math.sqrt(l0 * l0 + m0 * m0), 1.0), min(math.sqrt(l1 * l1 + m1 * m1), 1.0)
+        # ring control: the opponent's distance from the centre minus one's own, over R
+        dense = np.array([-0.05 * lean0 + 0.1 * (c1 - c0) - 0.01 * (a0 * a0 + b0 * b0),
+                          -0.05 * lean1 + 0.1 * (c0 - c1) - 0.01 * (a1 * a1 + b1 * b1)])
         return dense + self._terminal(outcome)
 
     def describe(self) -> GameDescription:

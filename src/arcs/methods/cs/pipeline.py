@@ -41,6 +41,7 @@ from arcs.methods.reward_selection import search_record
 from arcs.methods.training import evaluate_with_references
 from arcs.reports.cs_report import write_report
 from arcs.runs.folder import RunFolder
+from arcs.runs.timings import timed
 
 
 def _finetune_diagnostics(rows: list[dict[str, Any]]) -> dict[str, float]:
@@ -113,15 +114,22 @@ def run_cs_pipeline(cfg: AttackConfig, folder: RunFolder, resume: bool, reward: 
     """Pre-train on ``reward`` (from the attacker ``init_from`` when given), fine-tune with critical
     states, compare with plain training; report."""
     run = CSRun.create(cfg, settings, folder, resume, reward, label, init_from)
-    pre = pretrain(run)
-    initial = train_initial_mask(run, pre)
-    gated = gate(run, pre, initial)
-    plain = continue_plain(run, pre)
-    ft = finetune(run, pre, initial, plain, gated)
+    with timed(folder.path, "pretrain"):
+        pre = pretrain(run)
+    with timed(folder.path, "mask"):
+        initial = train_initial_mask(run, pre)
+    with timed(folder.path, "gate"):
+        gated = gate(run, pre, initial)
+    with timed(folder.path, "plain"):
+        plain = continue_plain(run, pre)
+    with timed(folder.path, "finetune"):
+        ft = finetune(run, pre, initial, plain, gated)
     if (folder.path / "eval.json").is_file():  # evaluated before a stop: the report is redrawn from it
         summary = folder.read("eval.json")
     else:
-        summary = evaluate(run, pre, initial, plain, ft, gated, spent=siblings["steps_trained"] if siblings else 0)
+        with timed(folder.path, "evaluate"):
+            summary = evaluate(run, pre, initial, plain, ft, gated,
+                               spent=siblings["steps_trained"] if siblings else 0)
         if continued:  # the pre-trained attacker continued the selected search candidate's, or a sibling
             own = summary["timesteps"] - (siblings["steps_trained"] if siblings else 0)  # this run's own training
             summary["continued_from"] = {**continued, "attacker_steps": continued["candidate_steps"] + own}
