@@ -1,6 +1,6 @@
 # The README's main job: the full ARCS attack on the built-in default game (sumo2d) with the
-# offline reward generator (no API key); 322 s of wall time on two idle CPU cores, seed 0
-# (median of 2 runs, 2026-12-15; README's quick start).
+# offline reward generator (no API key); 485 s of wall time on two idle CPU cores, seed 0
+# (median of 2 runs, 2026-12-22; README's quick start).
 # PPO keeps the paper's settings except a shorter rollout (512 steps per env per update
 # instead of 2048), so that this small budget still gives ~50 attacker updates.
 game: sumo2d
