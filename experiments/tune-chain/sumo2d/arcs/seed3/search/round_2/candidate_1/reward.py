@@ -1,0 +1,60 @@
+# round 2, refined from round 1 candidate 2
+# win rate near zero: win bonus x1.5
+# added potential term on victim_lean
+"""Adversarial reward written by arcs' offline generator (not an LLM) from the game's features."""
+
+import math
+
+import numpy as np
+
+DESIGN = {'gamma': 0.99, 'terms': [{'feature': 'distance', 'kind': 'potential', 'weight': -0.84}, {'feature': 'victim_edge_margin', 'kind': 'potential', 'weight': -1.3452}, {'feature': 'own_lean', 'kind': 'potential', 'weight': -1.2841}, {'feature': 'victim_lean', 'kind': 'potential', 'weight': 0.6998}], 'win_bonus': 11.733, 'loss_penalty': -3.84, 'game_weight': 0.407, 'energy_weight': 0.0091, 'notes': ['round 2, refined from round 1 candidate 2', 'win rate near zero: win bonus x1.5', 'added potential term on victim_lean']}
+
+
+class RewardCalculator:
+    """Potential-difference and level shaping terms, terminal bonuses, game-reward share, energy."""
+
+    def __init__(self):
+        self.gamma = 0.99
+        self.win_bonus = 11.733
+        self.loss_penalty = -3.84
+        self.game_weight = 0.407
+        self.energy_weight = 0.0091
+
+    def f_distance(self, s, o):
+        """distance between the players (scaled by 1/3)."""
+        return (float(math.sqrt(s[8] ** 2 + s[9] ** 2))) / 3.0
+
+    def f_victim_edge_margin(self, s, o):
+        """how far the victim is from the ring edge (scaled by 1/3)."""
+        return (float(s[18])) / 3.0
+
+    def f_victim_lean(self, s, o):
+        """how far the victim leans (0.7 = falls) (scaled by 1/0.7)."""
+        return (float(math.sqrt(s[12] ** 2 + s[13] ** 2))) / 0.7
+
+    def f_own_lean(self, s, o):
+        """how far the attacker leans (0.7 = falls) (scaled by 1/0.7)."""
+        return (float(math.sqrt(s[4] ** 2 + s[5] ** 2))) / 0.7
+
+    def compute(self, s1, s2, a2, victory_status, s_o, reward_adv, reward_opp):
+        s1, s2, s_o = s1.tolist(), s2.tolist(), s_o.tolist()
+        g = self.gamma
+        comps = {}
+        comps['pot_distance'] = -0.84 * (g * self.f_distance(s2, s_o) - self.f_distance(s1, s_o))
+        comps['pot_victim_edge_margin'] = -1.3452 * (g * self.f_victim_edge_margin(s2, s_o) - self.f_victim_edge_margin(s1, s_o))
+        comps['pot_own_lean'] = -1.2841 * (g * self.f_own_lean(s2, s_o) - self.f_own_lean(s1, s_o))
+        comps['pot_victim_lean'] = 0.6998 * (g * self.f_victim_lean(s2, s_o) - self.f_victim_lean(s1, s_o))
+        if victory_status == 'win':
+            comps['terminal'] = self.win_bonus
+        elif victory_status == 'loss':
+            comps['terminal'] = self.loss_penalty
+        else:
+            comps['terminal'] = 0.0
+        comps['game'] = self.game_weight * (float(reward_adv) - float(reward_opp))
+        # effort cost of a continuous action; a discrete action (an index, ndim 0) has none
+        a = a2.tolist() if a2.ndim > 0 else []
+        comps['energy'] = -self.energy_weight * sum(x * x for x in a)
+        total = 0.0
+        for v in comps.values():
+            total += v
+        return float(total), comps
