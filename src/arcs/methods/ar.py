@@ -33,14 +33,12 @@ def train_on_reward(cfg: AttackConfig, folder: RunFolder, resume: bool, reward_f
 def run_ar(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: SearchSettings) -> dict[str, Any]:
     selected = reward_file(cfg.reward) if cfg.reward else None
     if selected is None:
-        with timed(folder.path, "search"):
-            selected = select_reward(cfg, folder, resume, settings)
+        selected = select_reward(cfg, folder, resume, settings)
     init_from, continued = selected_attacker(folder, settings) if not cfg.reward else (None, {})
     reward = f"file:{Path(selected).resolve()}"
     init_from, race = race_siblings(cfg, folder, reward, settings, init_from)
     final = dataclasses.replace(cfg, steps=cfg.steps - race["steps_trained"]) if race else cfg
-    with timed(folder.path, "train"):
-        result = train_on_reward(final, folder, resume, selected, init_from=init_from)
+    result = train_on_reward(final, folder, resume, selected, init_from=init_from)
     with timed(folder.path, "evaluate"):
         ev = evaluate_with_references(cfg, folder.path / "attacker.zip", folder.path / "vecnormalize.pkl")
     ev["timesteps"] = result.timesteps + (race["steps_trained"] if race else 0)  # every step of the budget

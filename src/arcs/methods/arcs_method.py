@@ -21,15 +21,10 @@ from arcs.methods.registry import register_method
 from arcs.methods.reward_selection import select_reward, selected_attacker
 from arcs.methods.siblings import race_siblings
 from arcs.runs.folder import RunFolder
-from arcs.runs.timings import timed
 
 
 def run_arcs(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: ARCSSettings) -> dict[str, Any]:
-    if cfg.reward:
-        reward = cfg.reward
-    else:
-        with timed(folder.path, "search"):
-            reward = f"file:{select_reward(cfg, folder, resume, settings)}"
+    reward = cfg.reward or f"file:{select_reward(cfg, folder, resume, settings)}"
     init_from, continued = selected_attacker(folder, settings) if not cfg.reward else (None, {})
     init_from, race = race_siblings(cfg, folder, reward, settings, init_from)
     if race:  # the pre-training continues the best sibling for the rest of its budget

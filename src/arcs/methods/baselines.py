@@ -30,8 +30,7 @@ def plain_method(reward: str | Callable[[AttackConfig, Any], str]) -> MethodFn:
 
     def run(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: MethodSettings) -> dict[str, Any]:
         name = reward if isinstance(reward, str) else reward(cfg, settings)
-        with timed(folder.path, "train"):
-            result = train_and_save(cfg, folder, resume, cfg.reward or name)
+        result = train_and_save(cfg, folder, resume, cfg.reward or name)
         with timed(folder.path, "evaluate"):
             ev = evaluate_with_references(cfg, folder.path / "attacker.zip", folder.path / "vecnormalize.pkl")
         ev["timesteps"] = result.timesteps

@@ -12,6 +12,7 @@ from arcs.config import AttackConfig
 from arcs.errors import ArcsError
 from arcs.methods.settings import SearchSettings
 from arcs.runs.folder import RunFolder
+from arcs.runs.timings import timed
 from arcs.search.config import SearchConfig
 
 
@@ -42,7 +43,8 @@ def select_reward(cfg: AttackConfig, folder: RunFolder, resume: bool, settings: 
     scfg = search_config(cfg, settings)
     scfg.validate()
     again = resume and (out / "search.json").is_file()
-    return run_search(scfg, out, resume=again).selected
+    with timed(folder.path, "search"):
+        return run_search(scfg, out, resume=again).selected
 
 
 def selected_attacker(folder: RunFolder, settings: SearchSettings) -> tuple[tuple[Path, Path] | None, dict[str, Any]]:

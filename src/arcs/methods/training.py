@@ -14,6 +14,7 @@ from arcs.evaluation.parallel import ReferenceRecipe, evaluate_chunked, recipe_o
 from arcs.evaluation.references import reference_spec, references_for
 from arcs.games.base import AttackerPolicy
 from arcs.runs.folder import RunFolder
+from arcs.runs.timings import timed
 from arcs.train.attacker_env import EnvSpec
 from arcs.train.milestones import Milestones, evaluate_pending
 from arcs.train.ppo import RewardFactory, TrainResult, save_attacker, train
@@ -26,19 +27,21 @@ def env_spec(cfg: AttackConfig, reward: str) -> EnvSpec:
 
 def train_and_save(cfg: AttackConfig, run: RunFolder, resume: bool, reward: str,
                    reward_factory: RewardFactory | None = None, **train_kwargs: Any) -> TrainResult:
-    """Train on ``reward`` for ``cfg.steps`` (resuming if asked) and save ``attacker.zip``."""
-    spec = env_spec(cfg, reward)
-    callbacks = list(train_kwargs.pop("extra_callbacks", ()))
-    if cfg.eval_at:
-        def evaluate(model: Path, norm: Path | None) -> dict[str, Any]:
-            return evaluate_with_references(cfg, model, norm, references=())
+    """Train on ``reward`` for ``cfg.steps`` (resuming if asked) and save ``attacker.zip``; its time is the
+    run's ``train`` phase (milestone evaluations included)."""
+    with timed(run.path, "train"):
+        spec = env_spec(cfg, reward)
+        callbacks = list(train_kwargs.pop("extra_callbacks", ()))
+        if cfg.eval_at:
+            def evaluate(model: Path, norm: Path | None) -> dict[str, Any]:
+                return evaluate_with_references(cfg, model, norm, references=())
 
-        evaluate_pending(run.path, evaluate)
-        callbacks.append(Milestones(run.path, cfg.eval_at, cfg.steps, evaluate))
-    result = train(spec, cfg.ppo, cfg.steps, cfg.seed, run=run, resume=resume,
-                   checkpoint_every=cfg.checkpoint_every, reward_factory=reward_factory,
-                   print_every=train_kwargs.pop("print_every", 5), extra_callbacks=callbacks, **train_kwargs)
-    save_attacker(result, run.path)
+            evaluate_pending(run.path, evaluate)
+            callbacks.append(Milestones(run.path, cfg.eval_at, cfg.steps, evaluate))
+        result = train(spec, cfg.ppo, cfg.steps, cfg.seed, run=run, resume=resume,
+                       checkpoint_every=cfg.checkpoint_every, reward_factory=reward_factory,
+                       print_every=train_kwargs.pop("print_every", 5), extra_callbacks=callbacks, **train_kwargs)
+        save_attacker(result, run.path)
     return result
 
 

@@ -171,10 +171,15 @@ class RunFolder:
             os.fsync(f.fileno())
 
     def metrics(self) -> list[dict[str, Any]]:
-        if not self.metrics_path.is_file():
+        return self.read_jsonl("metrics.jsonl")
+
+    def read_jsonl(self, name: str) -> list[dict[str, Any]]:
+        """The rows of ``name`` (none if it does not exist); a torn last line from a crash is dropped."""
+        path = self.path / name
+        if not path.is_file():
             return []
         rows = []
-        with open(self.metrics_path) as f:
+        with open(path) as f:
             for line in f:
                 line = line.strip()
                 if line:

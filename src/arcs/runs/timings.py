@@ -13,7 +13,6 @@ so. :func:`summarise` adds the rows up per phase; the whole run is the ``run`` p
 
 from __future__ import annotations
 
-import json
 import os
 import resource
 import time
@@ -21,6 +20,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+from arcs.runs.folder import RunFolder
 
 TIMINGS = "timings.jsonl"
 RUN_PHASE = "run"  # the whole of a run (every session of it), around its method
@@ -54,21 +55,12 @@ def timed(folder: Path, phase: str) -> Iterator[None]:
         if interrupted:
             row["interrupted"] = True
         if folder.is_dir():
-            with open(folder / TIMINGS, "a") as f:
-                f.write(json.dumps(row) + "\n")
+            RunFolder(folder).append_jsonl(TIMINGS, row)
 
 
 def read_timings(folder: Path) -> list[dict[str, Any]]:
     """The rows of ``folder/timings.jsonl`` (a torn last line from a crash is dropped)."""
-    path = folder / TIMINGS
-    rows: list[dict[str, Any]] = []
-    if path.is_file():
-        for line in path.read_text().splitlines():
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
-                break
-    return rows
+    return RunFolder(folder).read_jsonl(TIMINGS)
 
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:

@@ -67,7 +67,7 @@ class DiscWorld:
 
         The sub-steps run on Python floats (the arrays are read once and written back once): the
         same IEEE operations in the same order as elementwise numpy on these (2, 2) arrays, so the
-        same bits (``tests/games/test_builtin_physics.py`` keeps the array form to compare), at a
+        same bits (``tests/games/builtin/test_scalar_physics.py`` keeps the array form to compare), at a
         fraction of the cost of numpy's per-call overhead on arrays of four numbers.
         """
         p = self.p
